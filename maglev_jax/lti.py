@@ -1,0 +1,454 @@
+r"""Linear time-invariant systems: the state-space pytree, frequency responses, exact
+discretisation and simulation.
+
+.. math::
+
+    \dot x = A x + B u, \qquad y = C x + D u
+
+Conventions (python-control's): frequency in rad/s; a frequency response is a complex array shaped
+``(n_out, n_in, n_omega)``; time responses use exact zero- or first-order-hold discretisation via
+the matrix exponential, stepped with ``lax.scan``.
+
+Every function is pure and jit-, vmap- and grad-safe. A :class:`StateSpace` may carry leading batch
+axes (``A`` shaped ``(..., n, n)``), e.g. the result of ``jax.vmap(model.state_space)(params)``;
+:func:`freqresp` then returns ``(..., n_out, n_in, n_omega)`` in one call.
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Sequence
+from typing import Literal
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from ._checks import check_choice, check_positive
+
+__all__ = [
+    "StateSpace",
+    "freqresp",
+    "freqresp_with_rate",
+    "discretize",
+    "lsim",
+    "poles",
+    "is_stable",
+    "to_control",
+    "MODAL_COND_LIMIT",
+]
+
+#: Eigenvector-matrix condition number above which :func:`freqresp` leaves the modal fast path for
+#: the solve path. The modal path's relative error grows like ``eps * cond(V)``: 1e6 keeps it
+#: below ~1e-10 in float64.
+MODAL_COND_LIMIT = 1e6
+
+
+def _names(kind: str, names: Sequence[str] | None, n: int) -> tuple[str, ...]:
+    if names is None:
+        return tuple(f"{kind[0]}{i}" for i in range(n))
+    if isinstance(names, str):
+        names = (names,)
+    names = tuple(names)
+    if not all(isinstance(s, str) for s in names):
+        raise TypeError(f"{kind} names must be strings; got {names!r}")
+    if len(names) != n:
+        raise ValueError(f"{kind} has {len(names)} names {names!r} but the matrices have {n}")
+    if len(set(names)) != n:
+        raise ValueError(f"{kind} names must be unique; got {names!r}")
+    return names
+
+
+class StateSpace(eqx.Module):
+    r"""A continuous-time state-space system :math:`\dot x = Ax + Bu,\ y = Cx + Du`.
+
+    Arguments:
+        A: ``(..., n, n)`` state matrix [1/s].
+        B: ``(..., n, m)`` input matrix.
+        C: ``(..., p, n)`` output matrix.
+        D: ``(..., p, m)`` feedthrough; ``None`` means zeros.
+        inputs, outputs, states: names (static tuples of strings), defaulting to ``u0, y0, x0, ...``.
+
+    Shapes are checked at construction: a mismatch raises ``ValueError`` naming the matrix and the
+    dimension. Select by name with ``sys["carbody_acc", "guideway"]`` (outputs, inputs; each a name,
+    a sequence of names, or ``:``) or :meth:`select`.
+    """
+
+    A: jax.Array
+    B: jax.Array
+    C: jax.Array
+    D: jax.Array
+    inputs: tuple[str, ...] = eqx.field(static=True)
+    outputs: tuple[str, ...] = eqx.field(static=True)
+    states: tuple[str, ...] = eqx.field(static=True)
+
+    def __init__(self, A, B, C, D=None, *, inputs=None, outputs=None, states=None):
+        A, B, C = (jnp.asarray(M) for M in (A, B, C))
+        for name, M in (("A", A), ("B", B), ("C", C)):
+            if M.ndim < 2:
+                raise ValueError(f"StateSpace: {name} must be at least 2-D; got shape {M.shape}")
+        n = A.shape[-1]
+        if A.shape[-2] != n:
+            raise ValueError(f"StateSpace: A must be square; got shape {A.shape}")
+        if B.shape[-2] != n:
+            raise ValueError(
+                f"StateSpace: B has {B.shape[-2]} rows (dimension -2) but A has {n} states"
+            )
+        if C.shape[-1] != n:
+            raise ValueError(
+                f"StateSpace: C has {C.shape[-1]} columns (dimension -1) but A has {n} states"
+            )
+        m, p = B.shape[-1], C.shape[-2]
+        if D is None:
+            D = jnp.zeros(jnp.broadcast_shapes(B.shape[:-2], C.shape[:-2]) + (p, m), A.dtype)
+        D = jnp.asarray(D)
+        if D.ndim < 2 or D.shape[-2:] != (p, m):
+            raise ValueError(
+                f"StateSpace: D must end in shape ({p}, {m}) = (outputs of C, inputs of B); "
+                f"got {D.shape}"
+            )
+        dtype = jnp.result_type(A, B, C, D, float)
+        self.A, self.B, self.C, self.D = (M.astype(dtype) for M in (A, B, C, D))
+        self.inputs = _names("inputs", inputs, m)
+        self.outputs = _names("outputs", outputs, p)
+        self.states = _names("states", states, n)
+
+    @property
+    def n_states(self) -> int:
+        return self.A.shape[-1]
+
+    @property
+    def n_inputs(self) -> int:
+        return self.B.shape[-1]
+
+    @property
+    def n_outputs(self) -> int:
+        return self.C.shape[-2]
+
+    def _index(self, kind: str, which) -> tuple[list[int], tuple[str, ...]]:
+        names = self.outputs if kind == "outputs" else self.inputs
+        if which is None or (isinstance(which, slice) and which == slice(None)):
+            return list(range(len(names))), names
+        if isinstance(which, str):
+            which = (which,)
+        idx = []
+        for w in which:
+            if w not in names:
+                raise ValueError(f"unknown {kind[:-1]} {w!r}; this system has {names!r}")
+            idx.append(names.index(w))
+        return idx, tuple(names[i] for i in idx)
+
+    def select(self, outputs=None, inputs=None) -> StateSpace:
+        """The subsystem from the named ``inputs`` to the named ``outputs`` (``None``: all)."""
+        oi, on = self._index("outputs", outputs)
+        ii, inn = self._index("inputs", inputs)
+        oi, ii = np.asarray(oi), np.asarray(ii)
+        return StateSpace(
+            self.A,
+            self.B[..., :, ii],
+            self.C[..., oi, :],
+            self.D[..., oi[:, None], ii[None, :]],
+            inputs=inn,
+            outputs=on,
+            states=self.states,
+        )
+
+    def __getitem__(self, key) -> StateSpace:
+        if isinstance(key, tuple) and len(key) == 2:
+            return self.select(outputs=key[0], inputs=key[1])
+        return self.select(outputs=key)
+
+
+# --------------------------------------------------------------------------------------------
+# Frequency response
+# --------------------------------------------------------------------------------------------
+
+
+def _freqresp_solve(A, B, C, D, omega):
+    """Reference path: solve (jωI − A) X = B for every ω (no explicit inverse)."""
+    n = A.shape[-1]
+    eye = jnp.eye(n, dtype=A.dtype)
+    ctype = jnp.result_type(A.dtype, jnp.complex64)
+
+    def one(w):
+        X = jnp.linalg.solve((1j * w) * eye - A.astype(ctype), B.astype(ctype))
+        return C @ X + D
+
+    H = jax.vmap(one)(omega)  # (n_omega, p, m)
+    return jnp.moveaxis(H, 0, -1)
+
+
+def _modal_parts(A, B, C):
+    lam, V = jnp.linalg.eig(A)
+    Bt = jnp.linalg.solve(V, B.astype(V.dtype))  # V⁻¹ B
+    Ct = C @ V
+    return lam, V, Bt, Ct
+
+
+@jax.custom_jvp
+def _freqresp_modal(A, B, C, D, omega):
+    r"""Modal path: A = V Λ V⁻¹, H(jω) = (C V) diag(1/(jω − λ)) (V⁻¹ B) + D.
+
+    Differentiated by the resolvent identity (:func:`_freqresp_modal_jvp`), not through the
+    eigenvectors (whose derivatives JAX does not define for non-symmetric matrices)."""
+    lam, _, Bt, Ct = _modal_parts(A, B, C)
+    d = 1.0 / (1j * omega[None, :] - lam[:, None])  # (n, n_omega)
+    return jnp.einsum("pk,kw,km->pmw", Ct, d, Bt) + D[..., None]
+
+
+@_freqresp_modal.defjvp
+def _freqresp_modal_jvp(primals, tangents):
+    r"""With R(ω) = (jωI − A)⁻¹ = V diag(d) V⁻¹:
+
+    dH = dC R B + C R dB + C R dA R B − j dω C R² B + dD.
+    """
+    A, B, C, D, omega = primals
+    dA, dB, dC, dD, domega = tangents
+    lam, V, Bt, Ct = _modal_parts(A, B, C)
+    d = 1.0 / (1j * omega[None, :] - lam[:, None])
+    H = jnp.einsum("pk,kw,km->pmw", Ct, d, Bt) + D[..., None]
+    cdt = V.dtype
+    Vinv_dA_V = jnp.linalg.solve(V, dA.astype(cdt) @ V)
+    dBt = jnp.linalg.solve(V, dB.astype(cdt))
+    dCt = dC.astype(cdt) @ V
+    dH = (
+        jnp.einsum("pk,kw,km->pmw", dCt, d, Bt)
+        + jnp.einsum("pk,kw,km->pmw", Ct, d, dBt)
+        + jnp.einsum("pk,kw,kl,lw,lm->pmw", Ct, d, Vinv_dA_V, d, Bt)
+        - 1j * jnp.einsum("pk,kw,km,w->pmw", Ct, d * d, Bt, domega.astype(cdt))
+        + dD[..., None]
+    )
+    return H, dH
+
+
+def _eigvec_condition(A):
+    _, V = jnp.linalg.eig(jax.lax.stop_gradient(A))
+    s = jnp.linalg.svd(V, compute_uv=False)
+    return s[..., 0] / s[..., -1]
+
+
+@functools.partial(jax.jit, static_argnames="method")
+def _freqresp_impl(A, B, C, D, omega, method):
+    batch = jnp.broadcast_shapes(A.shape[:-2], B.shape[:-2], C.shape[:-2], D.shape[:-2])
+    n, m, p = A.shape[-1], B.shape[-1], C.shape[-2]
+    A, B, C, D = (
+        jnp.broadcast_to(M, batch + M.shape[-2:]).reshape((-1,) + M.shape[-2:])
+        for M in (A, B, C, D)
+    )
+
+    def per_system(fn, *mats):
+        return jax.vmap(fn, in_axes=(0, 0, 0, 0, None))(*mats, omega)
+
+    if method == "solve":
+        H = per_system(_freqresp_solve, A, B, C, D)
+    elif method == "modal":
+        H = per_system(_freqresp_modal, A, B, C, D)
+    else:
+        bad = _eigvec_condition(A) > MODAL_COND_LIMIT  # (N,)
+        # A well-conditioned stand-in keeps the unused modal branch free of inf/NaN (which would
+        # otherwise leak into gradients through jnp.where).
+        safe = jnp.diag(-jnp.arange(1.0, n + 1.0, dtype=A.dtype))
+        A_modal = jnp.where(bad[:, None, None], safe, A)
+        H = per_system(_freqresp_modal, A_modal, B, C, D)
+
+        def with_fallback(H):
+            Hs = per_system(_freqresp_solve, A, B, C, D)
+            return jnp.where(bad[:, None, None, None], Hs, H)
+
+        H = jax.lax.cond(jnp.any(bad), with_fallback, lambda H: H, H)
+    return H.reshape(batch + (p, m, omega.shape[0]))
+
+
+def freqresp(
+    sys: StateSpace, omega, *, method: Literal["auto", "modal", "solve"] = "auto"
+) -> jax.Array:
+    r"""Frequency response :math:`H(j\omega) = C (j\omega I - A)^{-1} B + D`.
+
+    Arguments:
+        sys: the system, optionally with leading batch axes.
+        omega: 1-D array of angular frequencies [rad/s].
+        method: ``"solve"`` solves :math:`(j\omega I - A) X = B` per frequency (the reference);
+            ``"modal"`` diagonalises A once per system and sums residues per frequency (about
+            ``n`` times cheaper per frequency); ``"auto"`` (default) uses the modal path and
+            falls back to the solve path for every system whose eigenvector matrix has a condition
+            number above :data:`MODAL_COND_LIMIT` (repeated or defective eigenvalues). The check is
+            one branch for the whole batch: pass a batched system rather than ``vmap``-ing this
+            function, or the fallback is evaluated for every system.
+
+    Returns:
+        complex array ``(..., n_out, n_in, n_omega)``.
+    """
+    check_choice("method", method, ("auto", "modal", "solve"))
+    omega = jnp.asarray(omega)
+    if omega.ndim != 1:
+        raise ValueError(f"omega must be a 1-D array of frequencies in rad/s; got {omega.shape}")
+    omega = omega.astype(jnp.result_type(omega, float))
+    return _freqresp_impl(sys.A, sys.B, sys.C, sys.D, omega, method)
+
+
+def freqresp_with_rate(sys: StateSpace, omega, value: str, rate: str, **kwargs) -> jax.Array:
+    r"""Frequency response to one signal that enters a model both as itself and as its rate.
+
+    Models whose excitation enters through a damper (e.g. a guideway elevation r under a damped
+    primary suspension) take ``value`` = r and ``rate`` = ṙ as two inputs; for a harmonic
+    excitation ṙ = jω r, so
+
+    .. math:: H_r(j\omega) = H_{y,\mathrm{value}}(j\omega) + j\omega\, H_{y,\mathrm{rate}}(j\omega).
+
+    Returns ``(..., n_out, 1, n_omega)`` (the input named ``value``), so it composes with
+    ``ride.response_psd``. Keyword arguments go to :func:`freqresp`.
+    """
+    H = freqresp(sys.select(inputs=(value, rate)), omega, **kwargs)
+    omega = jnp.asarray(omega)
+    return H[..., 0:1, :] + 1j * omega * H[..., 1:2, :]
+
+
+# --------------------------------------------------------------------------------------------
+# Time domain
+# --------------------------------------------------------------------------------------------
+
+
+class DiscreteStateSpace(eqx.Module):
+    r"""Exact discretisation ``ξ[k+1] = Ad ξ[k] + Bd u[k]``, ``y[k] = Cd ξ[k] + Dd u[k]``.
+
+    For ``"foh"`` ξ is not the continuous state x but ``x − Γ₂ u`` (see :func:`discretize`);
+    ``x_to_xi`` maps an initial continuous state to it.
+    """
+
+    Ad: jax.Array
+    Bd: jax.Array
+    Cd: jax.Array
+    Dd: jax.Array
+    Gamma2: jax.Array  # the foh state shift (zeros for zoh)
+    dt: jax.Array
+    method: str = eqx.field(static=True)
+    inputs: tuple[str, ...] = eqx.field(static=True)
+    outputs: tuple[str, ...] = eqx.field(static=True)
+
+    def x_to_xi(self, x0, u0):
+        return x0 - self.Gamma2 @ u0
+
+
+def discretize(sys: StateSpace, dt, method: Literal["zoh", "foh"] = "zoh") -> DiscreteStateSpace:
+    r"""Exact discretisation by the matrix exponential (as ``scipy.signal.cont2discrete``).
+
+    ``"zoh"`` (input held constant over each step):
+    :math:`\exp\left(\begin{bmatrix}A & B\\ 0 & 0\end{bmatrix}\Delta t\right) =
+    \begin{bmatrix}A_d & B_d\\ 0 & I\end{bmatrix}`.
+
+    ``"foh"`` (input linear between samples, exact for piecewise-linear input): with
+    :math:`\exp\left(\begin{bmatrix}A\Delta t & B\Delta t & 0\\ 0 & 0 & I\\ 0&0&0\end{bmatrix}\right)`
+    giving blocks Φ, Γ₁, Γ₂: :math:`A_d = Φ`, :math:`B_d = Γ_1 - Γ_2 + ΦΓ_2`, :math:`C_d = C`,
+    :math:`D_d = D + CΓ_2`, on the shifted state :math:`ξ = x - Γ_2 u`.
+
+    Arguments:
+        sys: an unbatched system.
+        dt: time step [s], > 0.
+        method: ``"zoh"`` or ``"foh"``.
+    """
+    check_choice("method", method, ("zoh", "foh"))
+    check_positive("dt", dt, unit="s")
+    if sys.A.ndim != 2:
+        raise ValueError("discretize takes an unbatched StateSpace; vmap it over batches")
+    A, B, C, D = sys.A, sys.B, sys.C, sys.D
+    n, m = B.shape
+    dt = jnp.asarray(dt, A.dtype)
+    if method == "zoh":
+        M = jnp.zeros((n + m, n + m), A.dtype).at[:n, :n].set(A * dt).at[:n, n:].set(B * dt)
+        E = jax.scipy.linalg.expm(M)
+        Ad, Bd = E[:n, :n], E[:n, n:]
+        G2 = jnp.zeros((n, m), A.dtype)
+        Cd, Dd = C, D
+    else:
+        M = jnp.zeros((n + 2 * m, n + 2 * m), A.dtype)
+        M = M.at[:n, :n].set(A * dt).at[:n, n : n + m].set(B * dt)
+        M = M.at[n : n + m, n + m :].set(jnp.eye(m, dtype=A.dtype))
+        E = jax.scipy.linalg.expm(M)
+        Phi, G1, G2 = E[:n, :n], E[:n, n : n + m], E[:n, n + m :]
+        Ad = Phi
+        Bd = G1 - G2 + Phi @ G2
+        Cd, Dd = C, D + C @ G2
+    return DiscreteStateSpace(Ad, Bd, Cd, Dd, G2, dt, method, sys.inputs, sys.outputs)
+
+
+def lsim(
+    sys: StateSpace, u, dt, x0=None, *, method: Literal["zoh", "foh"] = "foh"
+) -> jax.Array:
+    r"""Simulate the response to inputs sampled every ``dt`` with ``lax.scan``.
+
+    Exact for inputs that are piecewise linear (``"foh"``, default; the same as
+    ``scipy.signal.lsim``) or piecewise constant (``"zoh"``) between samples.
+
+    Arguments:
+        sys: unbatched system (``vmap`` this function for batches).
+        u: inputs ``(n_steps, n_in)``, or ``(n_steps,)`` for a single-input system.
+        dt: sample spacing [s].
+        x0: initial state ``(n_states,)`` (default zeros).
+
+    Returns:
+        outputs ``(n_steps, n_out)`` at the sample times ``k·dt``.
+    """
+    u = jnp.asarray(u)
+    if u.ndim == 1:
+        u = u[:, None]
+    if u.ndim != 2 or u.shape[1] != sys.n_inputs:
+        raise ValueError(
+            f"u must be shaped (n_steps, {sys.n_inputs}) for inputs {sys.inputs!r}; got {u.shape}"
+        )
+    check_choice("method", method, ("zoh", "foh"))
+    check_positive("dt", dt, unit="s")
+    x0 = jnp.zeros(sys.n_states) if x0 is None else jnp.asarray(x0)
+    if x0.shape != (sys.n_states,):
+        raise ValueError(f"x0 must be shaped ({sys.n_states},); got {x0.shape}")
+    return _lsim_impl(sys, u, dt, x0, method)
+
+
+@functools.partial(jax.jit, static_argnames="method")
+def _lsim_impl(sys, u, dt, x0, method):
+    dsys = discretize(sys, dt, method)
+    u = u.astype(dsys.Ad.dtype)
+    xi0 = dsys.x_to_xi(x0.astype(dsys.Ad.dtype), u[0])
+
+    def step(xi, uk):
+        return dsys.Ad @ xi + dsys.Bd @ uk, dsys.Cd @ xi + dsys.Dd @ uk
+
+    _, y = jax.lax.scan(step, xi0, u)
+    return y
+
+
+# --------------------------------------------------------------------------------------------
+# Analysis and interop
+# --------------------------------------------------------------------------------------------
+
+
+def poles(sys: StateSpace) -> jax.Array:
+    """Eigenvalues of A [1/s], complex, shaped ``(..., n)``."""
+    return jnp.linalg.eigvals(sys.A)
+
+
+def is_stable(sys: StateSpace, margin=0.0) -> jax.Array:
+    """True where every pole has real part < −margin [1/s] (asymptotic stability)."""
+    return jnp.all(jnp.real(poles(sys)) < -margin, axis=-1)
+
+
+def to_control(sys: StateSpace):
+    """The same system as a ``control.StateSpace`` (python-control), names included."""
+    try:
+        import control
+    except ImportError as e:  # pragma: no cover - depends on the environment
+        raise ImportError(
+            "to_control needs python-control: pip install control "
+            "(or install maglev_jax's test extra: pip install 'maglev_jax[test]')"
+        ) from e
+    if sys.A.ndim != 2:
+        raise ValueError("to_control takes an unbatched StateSpace")
+    return control.ss(
+        np.asarray(sys.A),
+        np.asarray(sys.B),
+        np.asarray(sys.C),
+        np.asarray(sys.D),
+        inputs=list(sys.inputs),
+        outputs=list(sys.outputs),
+        states=list(sys.states),
+    )

@@ -1,0 +1,203 @@
+"""maglev_jax.lti against scipy.signal and python-control (independent references)."""
+
+import control
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+import scipy.signal
+
+from maglev_jax import lti
+
+
+def random_stable(seed, n=4, m=2, p=3):
+    rng = np.random.default_rng(seed)
+    M = rng.normal(size=(n, n))
+    A = M - (np.max(np.real(np.linalg.eigvals(M))) + 0.5) * np.eye(n)
+    return lti.StateSpace(
+        A, rng.normal(size=(n, m)), rng.normal(size=(p, n)), rng.normal(size=(p, m))
+    )
+
+
+OMEGA = np.geomspace(1e-2, 1e2, 57)
+
+
+def test_shapes_validated_with_names():
+    A, B, C = np.zeros((3, 3)), np.zeros((3, 1)), np.zeros((2, 3))
+    with pytest.raises(ValueError, match="A must be square"):
+        lti.StateSpace(np.zeros((3, 2)), B, C)
+    with pytest.raises(ValueError, match="B has 2 rows"):
+        lti.StateSpace(A, np.zeros((2, 1)), C)
+    with pytest.raises(ValueError, match="C has 4 columns"):
+        lti.StateSpace(A, B, np.zeros((2, 4)))
+    with pytest.raises(ValueError, match="D must end in shape"):
+        lti.StateSpace(A, B, C, np.zeros((1, 1)))
+    with pytest.raises(ValueError, match="inputs has 2 names"):
+        lti.StateSpace(A, B, C, inputs=("a", "b"))
+    with pytest.raises(ValueError, match="unique"):
+        lti.StateSpace(A, B, C, outputs=("y", "y"))
+
+
+def test_select_by_name():
+    sys = random_stable(0)
+    sys = lti.StateSpace(
+        sys.A, sys.B, sys.C, sys.D, inputs=("u", "w"), outputs=("a", "b", "c")
+    )
+    sub = sys["c", "w"]
+    assert sub.outputs == ("c",) and sub.inputs == ("w",)
+    H = lti.freqresp(sys, OMEGA)
+    np.testing.assert_allclose(lti.freqresp(sub, OMEGA)[0, 0], H[2, 1], rtol=1e-12)
+    sub2 = sys.select(outputs=("b", "a"))
+    np.testing.assert_allclose(lti.freqresp(sub2, OMEGA)[:, :, 3], H[[1, 0], :, 3], rtol=1e-12)
+    with pytest.raises(ValueError, match="unknown output 'zz'"):
+        sys["zz"]
+
+
+@pytest.mark.parametrize("method", ["solve", "modal", "auto"])
+def test_freqresp_matches_python_control(method):
+    sys = random_stable(1)
+    ref = control.frequency_response(lti.to_control(sys), OMEGA)
+    H = lti.freqresp(sys, OMEGA, method=method)
+    assert H.shape == (3, 2, OMEGA.size)
+    np.testing.assert_allclose(H, ref.complex, rtol=1e-10, atol=1e-12)
+
+
+def test_freqresp_matches_scipy():
+    sys = random_stable(2, m=1, p=1)
+    _, h = scipy.signal.freqresp(
+        scipy.signal.StateSpace(*(np.asarray(M) for M in (sys.A, sys.B, sys.C, sys.D))), OMEGA
+    )
+    np.testing.assert_allclose(lti.freqresp(sys, OMEGA)[0, 0], h, rtol=1e-10)
+
+
+def test_defective_matrix_falls_back_to_solve():
+    # a Jordan block: the eigenvector matrix is singular, the modal path is meaningless
+    A = np.array([[-1.0, 1.0, 0.0], [0.0, -1.0, 1.0], [0.0, 0.0, -1.0]])
+    sys = lti.StateSpace(A, np.ones((3, 1)), np.array([[1.0, 2.0, 3.0]]))
+    ref = lti.freqresp(sys, OMEGA, method="solve")
+    np.testing.assert_allclose(lti.freqresp(sys, OMEGA, method="auto"), ref, rtol=1e-10)
+    # closed form: C (sI-A)^-1 B with s+1 = q: [1 2 3] [1/q+1/q^2+1/q^3, 1/q+1/q^2, 1/q]
+    q = 1j * OMEGA + 1
+    closed = (1 / q + 1 / q**2 + 1 / q**3) + 2 * (1 / q + 1 / q**2) + 3 / q
+    np.testing.assert_allclose(ref[0, 0], closed, rtol=1e-12)
+
+    @jax.jit
+    def loss(a):
+        s = lti.StateSpace(jnp.asarray(A).at[0, 1].set(a), sys.B, sys.C)
+        return jnp.sum(jnp.abs(lti.freqresp(s, OMEGA)) ** 2)
+
+    g = jax.grad(loss)(1.0)
+    fd = (loss(1.0 + 1e-6) - loss(1.0 - 1e-6)) / 2e-6
+    assert np.isfinite(g)
+    np.testing.assert_allclose(g, fd, rtol=1e-6)
+
+
+def test_batched_auto_mixes_paths_per_system():
+    good = random_stable(3, m=1, p=1)
+    A_bad = np.array([[-2.0, 1.0, 0, 0], [0, -2.0, 0, 0], [0, 0, -1.0, 0], [0, 0, 0, -3.0]])
+    bad = lti.StateSpace(A_bad, good.B, good.C, good.D)
+    batch = jax.tree.map(lambda a, b: jnp.stack([a, b]), good, bad)
+    H = lti.freqresp(batch, OMEGA)
+    np.testing.assert_allclose(H[0], lti.freqresp(good, OMEGA, method="solve"), rtol=1e-10)
+    np.testing.assert_allclose(H[1], lti.freqresp(bad, OMEGA, method="solve"), rtol=1e-10)
+
+
+@pytest.mark.parametrize("method", ["modal", "solve"])
+def test_freqresp_gradient_matches_finite_differences(method):
+    sys = random_stable(4)
+
+    @jax.jit
+    def loss(scale, w0):
+        s = eqx.tree_at(lambda s: s.A, sys, sys.A * scale)
+        H = lti.freqresp(s, jnp.array([0.3, 1.0, w0]), method=method)
+        return jnp.sum(jnp.abs(H) ** 2) + jnp.sum(jnp.angle(H[0, 0]))
+
+    g = jax.grad(loss, argnums=(0, 1))(1.1, 2.0)
+    h = 1e-6
+    fd0 = (loss(1.1 + h, 2.0) - loss(1.1 - h, 2.0)) / (2 * h)
+    fd1 = (loss(1.1, 2.0 + h) - loss(1.1, 2.0 - h)) / (2 * h)
+    np.testing.assert_allclose(g, (fd0, fd1), rtol=1e-6)
+
+    @jax.jit
+    def loss_bcd(B, C, D):
+        return jnp.sum(jnp.real(lti.freqresp(lti.StateSpace(sys.A, B, C, D), OMEGA[:5],
+                                             method=method)) ** 2)
+
+    gB, gC, gD = jax.grad(loss_bcd, argnums=(0, 1, 2))(sys.B, sys.C, sys.D)
+    e = jnp.zeros_like(sys.B).at[1, 0].set(h)
+    np.testing.assert_allclose(
+        gB[1, 0], (loss_bcd(sys.B + e, sys.C, sys.D) - loss_bcd(sys.B - e, sys.C, sys.D)) / (2 * h),
+        rtol=1e-6,
+    )
+    e = jnp.zeros_like(sys.C).at[2, 3].set(h)
+    np.testing.assert_allclose(
+        gC[2, 3], (loss_bcd(sys.B, sys.C + e, sys.D) - loss_bcd(sys.B, sys.C - e, sys.D)) / (2 * h),
+        rtol=1e-6,
+    )
+    assert np.all(np.isfinite(gD))
+
+
+@pytest.mark.parametrize("method", ["zoh", "foh"])
+def test_discretize_matches_scipy(method):
+    sys = random_stable(5)
+    mats = tuple(np.asarray(M) for M in (sys.A, sys.B, sys.C, sys.D))
+    Ad, Bd, Cd, Dd, _ = scipy.signal.cont2discrete(mats, 0.05, method=method)
+    d = lti.discretize(sys, 0.05, method)
+    for ours, ref in ((d.Ad, Ad), (d.Bd, Bd), (d.Cd, Cd), (d.Dd, Dd)):
+        np.testing.assert_allclose(ours, ref, rtol=1e-10, atol=1e-13)
+
+
+def test_lsim_matches_scipy_lsim():
+    sys = random_stable(6, m=2, p=2)
+    t = np.arange(400) * 0.02
+    u = np.stack([np.sin(1.3 * t) + 0.1 * t, np.sign(np.sin(0.4 * t))], axis=1)
+    x0 = np.array([0.1, -0.2, 0.3, 0.0])
+    mats = tuple(np.asarray(M) for M in (sys.A, sys.B, sys.C, sys.D))
+    _, y_ref, _ = scipy.signal.lsim(mats, u, t, X0=x0)
+    y = lti.lsim(sys, u, 0.02, x0)
+    np.testing.assert_allclose(y, y_ref, rtol=1e-8, atol=1e-10)
+    yz = lti.lsim(sys, u, 0.02, x0, method="zoh")
+    _, y_zoh, _ = scipy.signal.lsim(mats, u, t, X0=x0, interp=False)
+    np.testing.assert_allclose(yz, y_zoh, rtol=1e-8, atol=1e-10)
+
+
+def test_lsim_bad_shapes():
+    sys = random_stable(7, m=2)
+    with pytest.raises(ValueError, match="u must be shaped"):
+        lti.lsim(sys, np.zeros((10, 3)), 0.1)
+    with pytest.raises(ValueError, match="dt"):
+        lti.lsim(sys, np.zeros((10, 2)), 0.0)
+    with pytest.raises(ValueError, match="x0"):
+        lti.lsim(sys, np.zeros((10, 2)), 0.1, np.zeros(2))
+
+
+def test_poles_stability_and_control_roundtrip():
+    sys = random_stable(8)
+    np.testing.assert_allclose(
+        np.sort_complex(np.asarray(lti.poles(sys))),
+        np.sort_complex(control.poles(lti.to_control(sys))),
+        rtol=1e-10,
+    )
+    assert bool(lti.is_stable(sys))
+    unstable = lti.StateSpace(-sys.A, sys.B, sys.C, sys.D)
+    assert not bool(lti.is_stable(unstable))
+    c = lti.to_control(lti.StateSpace(sys.A, sys.B, sys.C, sys.D, inputs=("r", "s")))
+    assert c.input_labels == ["r", "s"]
+
+
+def test_freqresp_with_rate_is_derivative_input():
+    # y = x, x' = -x + u + 0.5 u'  is equivalent to H(s) = (1 + 0.5 s)/(s + 1)
+    sys = lti.StateSpace([[-1.0]], [[1.0, 0.5]], [[1.0]], inputs=("r", "rdot"))
+    H = lti.freqresp_with_rate(sys, OMEGA, "r", "rdot")
+    s = 1j * OMEGA
+    assert H.shape == (1, 1, OMEGA.size)
+    np.testing.assert_allclose(H[0, 0], (1 + 0.5 * s) / (s + 1), rtol=1e-12)
+
+
+def test_freqresp_jit_and_vmap_over_designs_equals_loop():
+    systems = [random_stable(10 + i) for i in range(4)]
+    batch = jax.tree.map(lambda *xs: jnp.stack(xs), *systems)
+    H = jax.jit(lti.freqresp)(batch, OMEGA)
+    for i, s in enumerate(systems):
+        np.testing.assert_allclose(H[i], lti.freqresp(s, OMEGA, method="solve"), rtol=1e-10)
