@@ -1,0 +1,5 @@
+r"""Guideway irregularity models (spectra of guideway elevation / alignment errors)."""
+
+from . import spectra
+
+__all__ = ["spectra"]
