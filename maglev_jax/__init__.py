@@ -8,6 +8,21 @@ JAX's global configuration.
 
 __version__ = "0.1.0"
 
+from . import guideway, lti, models, plotting, ride
+from .lti import StateSpace, freqresp
+
+__all__ = [
+    "guideway",
+    "lti",
+    "models",
+    "plotting",
+    "ride",
+    "StateSpace",
+    "freqresp",
+    "enable_x64",
+    "__version__",
+]
+
 
 def enable_x64(enabled: bool = True) -> None:
     """Turn JAX's float64 mode on (or off). Call before any array is created."""

@@ -68,7 +68,7 @@ class StateSpace(eqx.Module):
         B: ``(..., n, m)`` input matrix.
         C: ``(..., p, n)`` output matrix.
         D: ``(..., p, m)`` feedthrough; ``None`` means zeros.
-        inputs, outputs, states: names (static tuples of strings), defaulting to ``u0, y0, x0, ...``.
+        inputs, outputs, states: names (static tuples of strings); default ``u0, y0, x0, ...``.
 
     Shapes are checked at construction: a mismatch raises ``ValueError`` naming the matrix and the
     dimension. Select by name with ``sys["carbody_acc", "guideway"]`` (outputs, inputs; each a name,
@@ -338,7 +338,7 @@ def discretize(sys: StateSpace, dt, method: Literal["zoh", "foh"] = "zoh") -> Di
     \begin{bmatrix}A_d & B_d\\ 0 & I\end{bmatrix}`.
 
     ``"foh"`` (input linear between samples, exact for piecewise-linear input): with
-    :math:`\exp\left(\begin{bmatrix}A\Delta t & B\Delta t & 0\\ 0 & 0 & I\\ 0&0&0\end{bmatrix}\right)`
+    :math:`\exp\begin{bmatrix}A\Delta t & B\Delta t & 0\\ 0 & 0 & I\\ 0&0&0\end{bmatrix}`
     giving blocks Φ, Γ₁, Γ₂: :math:`A_d = Φ`, :math:`B_d = Γ_1 - Γ_2 + ΦΓ_2`, :math:`C_d = C`,
     :math:`D_d = D + CΓ_2`, on the shifted state :math:`ξ = x - Γ_2 u`.
 
@@ -372,9 +372,7 @@ def discretize(sys: StateSpace, dt, method: Literal["zoh", "foh"] = "zoh") -> Di
     return DiscreteStateSpace(Ad, Bd, Cd, Dd, G2, dt, method, sys.inputs, sys.outputs)
 
 
-def lsim(
-    sys: StateSpace, u, dt, x0=None, *, method: Literal["zoh", "foh"] = "foh"
-) -> jax.Array:
+def lsim(sys: StateSpace, u, dt, x0=None, *, method: Literal["zoh", "foh"] = "foh") -> jax.Array:
     r"""Simulate the response to inputs sampled every ``dt`` with ``lax.scan``.
 
     Exact for inputs that are piecewise linear (``"foh"``, default; the same as

@@ -41,9 +41,7 @@ def test_shapes_validated_with_names():
 
 def test_select_by_name():
     sys = random_stable(0)
-    sys = lti.StateSpace(
-        sys.A, sys.B, sys.C, sys.D, inputs=("u", "w"), outputs=("a", "b", "c")
-    )
+    sys = lti.StateSpace(sys.A, sys.B, sys.C, sys.D, inputs=("u", "w"), outputs=("a", "b", "c"))
     sub = sys["c", "w"]
     assert sub.outputs == ("c",) and sub.inputs == ("w",)
     H = lti.freqresp(sys, OMEGA)
@@ -121,18 +119,21 @@ def test_freqresp_gradient_matches_finite_differences(method):
 
     @jax.jit
     def loss_bcd(B, C, D):
-        return jnp.sum(jnp.real(lti.freqresp(lti.StateSpace(sys.A, B, C, D), OMEGA[:5],
-                                             method=method)) ** 2)
+        return jnp.sum(
+            jnp.real(lti.freqresp(lti.StateSpace(sys.A, B, C, D), OMEGA[:5], method=method)) ** 2
+        )
 
     gB, gC, gD = jax.grad(loss_bcd, argnums=(0, 1, 2))(sys.B, sys.C, sys.D)
     e = jnp.zeros_like(sys.B).at[1, 0].set(h)
     np.testing.assert_allclose(
-        gB[1, 0], (loss_bcd(sys.B + e, sys.C, sys.D) - loss_bcd(sys.B - e, sys.C, sys.D)) / (2 * h),
+        gB[1, 0],
+        (loss_bcd(sys.B + e, sys.C, sys.D) - loss_bcd(sys.B - e, sys.C, sys.D)) / (2 * h),
         rtol=1e-6,
     )
     e = jnp.zeros_like(sys.C).at[2, 3].set(h)
     np.testing.assert_allclose(
-        gC[2, 3], (loss_bcd(sys.B, sys.C + e, sys.D) - loss_bcd(sys.B, sys.C - e, sys.D)) / (2 * h),
+        gC[2, 3],
+        (loss_bcd(sys.B, sys.C + e, sys.D) - loss_bcd(sys.B, sys.C - e, sys.D)) / (2 * h),
         rtol=1e-6,
     )
     assert np.all(np.isfinite(gD))

@@ -103,12 +103,22 @@ def test_lsim_with_primary_damping_uses_rate_input():
 
 
 @pytest.mark.parametrize(
-    "field,value", [("m1", 0.0), ("m2", -1.0), ("k1", 0.0), ("k2", -5.0), ("c2", -1.0),
-                    ("c1", -0.1), ("k2", float("nan"))]
+    "field,value",
+    [
+        ("m1", 0.0),
+        ("m2", -1.0),
+        ("k1", 0.0),
+        ("k2", -5.0),
+        ("c2", -1.0),
+        ("c1", -0.1),
+        ("k2", float("nan")),
+    ],
 )
 def test_bad_params_name_the_field(field, value):
-    kw = {f: float(getattr(heave2dof.Params.ga_urban_maglev(), f))
-          for f in ("m1", "m2", "k1", "c1", "k2", "c2")}
+    kw = {
+        f: float(getattr(heave2dof.Params.ga_urban_maglev(), f))
+        for f in ("m1", "m2", "k1", "c1", "k2", "c2")
+    }
     kw[field] = value
     with pytest.raises(ValueError, match=field):
         heave2dof.Params(**kw)

@@ -7,7 +7,8 @@ static equilibrium, z1 magnet frame, z2 car body):
 
 .. math::
 
-    m_1 \ddot z_1 &= -k_1 (z_1 - r) - c_1(\dot z_1 - \dot r) - k_2 (z_1 - z_2) - c_2(\dot z_1 - \dot z_2)\\
+    m_1 \ddot z_1 &= -k_1 (z_1 - r) - c_1(\dot z_1 - \dot r)
+                    - k_2 (z_1 - z_2) - c_2(\dot z_1 - \dot z_2)\\
     m_2 \ddot z_2 &= -k_2 (z_2 - z_1) - c_2(\dot z_2 - \dot z_1)
 
 State layout ``(magnet_disp, carbody_disp, magnet_vel, carbody_vel)`` = (z1, z2, ż1, ż2) [m, m/s].
@@ -30,8 +31,15 @@ import jax.numpy as jnp
 from .. import lti
 from .._checks import check_choice, check_positive
 
-__all__ = ["Params", "state_space", "freqresp_guideway", "natural_frequencies", "STATES",
-           "INPUTS", "OUTPUTS"]
+__all__ = [
+    "Params",
+    "state_space",
+    "freqresp_guideway",
+    "natural_frequencies",
+    "STATES",
+    "INPUTS",
+    "OUTPUTS",
+]
 
 STATES = ("magnet_disp", "carbody_disp", "magnet_vel", "carbody_vel")
 INPUTS = ("guideway", "guideway_rate")

@@ -1,0 +1,355 @@
+r"""GA Urban Maglev ride quality (GA paper Fig. 2; PAPERS.md §1a).
+
+1/3-octave band RMS car-body acceleration (1–80 Hz) of the two-dof heave model at 20 m/s for the
+two roughness models — the constrained random walk of 15 m modules (GA eq. 2) and its power-law
+limit A/k², A = 2σ²/L (GA eqs. 3/4), σ = 3 mm — with and without pad averaging over Lp = 3.6 m
+(GA eq. 7), against the ISO 2631 (1978) 1 h and 8 h boundaries; the same for the empty, half-full
+and full vehicle. All load cases × roughness models × pad options are one batched, compiled call.
+
+Conventions: roughness PSDs are one-sided temporal per rad/s (the paper's φ divided by 2π,
+``guideway.spectra.ga_phi_to_one_sided``); car-body acceleration PSD = |H_acc(jω)|²·G_r(ω)
+(GA eq. 1 with H_acc = −ω² T).
+
+Writes ``ga_urban_maglev_ride.png`` and ``summary.json`` to ``--out``
+(default ``results/ga_urban_maglev_ride/``) and prints the headline table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import functools
+import json
+import time
+from pathlib import Path
+
+import jax
+
+jax.config.update("jax_enable_x64", True)
+
+import jax.numpy as jnp  # noqa: E402
+import numpy as np  # noqa: E402
+
+from maglev_jax import guideway, lti, plotting, ride  # noqa: E402
+from maglev_jax.models import heave2dof  # noqa: E402
+
+SPEED = 20.0  # m/s (GA Fig. 2)
+SIGMA = 3e-3  # m, module-joint elevation error (GA: ±3 mm)
+MODULE_LENGTH = 15.0  # m
+PAD_LENGTH = 3.6  # m, nine 0.4 m Halbach wavelengths
+LOADS = ("empty", "half", "full")
+ROUGHNESS = ("random_walk", "power_law")
+
+
+def roughness_psd(omega, speed, model, *, sigma=SIGMA, module_length=MODULE_LENGTH):
+    """One-sided temporal guideway-elevation PSD [m²/(rad/s)] for ``model`` at ``speed``."""
+    sp = guideway.spectra
+    if model == "random_walk":
+        return sp.random_walk_modules(omega, speed, sigma, module_length)
+    A = 2 * sigma**2 / module_length  # GA eq. 4, in the paper's φ convention
+    return sp.ga_phi_to_one_sided(sp.temporal(functools.partial(sp.power_law, A=A), omega, speed))
+
+
+def carbody_acc_psd(params, omega, input_psd):
+    """Car-body acceleration PSD [(m/s²)²/(rad/s)] (GA eq. 1) for a guideway PSD."""
+    H = heave2dof.freqresp_guideway(params, omega, outputs=("carbody_acc",))
+    return ride.response_psd(H, input_psd)[0]
+
+
+def find_peaks_hz(f_hz, mag):
+    """Local maxima of ``mag`` on the grid, refined by a parabola in log f."""
+    i = np.flatnonzero((mag[1:-1] > mag[:-2]) & (mag[1:-1] > mag[2:])) + 1
+    out = []
+    for k in i:
+        x = np.log(f_hz[k - 1 : k + 2])
+        y = np.log(mag[k - 1 : k + 2])
+        a, b, _ = np.polyfit(x, y, 2)
+        out.append(float(np.exp(-b / (2 * a))))
+    return out
+
+
+def run(n_freq: int):
+    bands = ride.third_octave_bands(1.0, 80.0)
+    # a log grid that covers the outer band edges (0.89 and 89.1 Hz) and, for the Wk-weighted
+    # totals, reaches well below Wk's 0.4 Hz high-pass corner
+    f_hz = np.geomspace(0.05, 120.0, n_freq)
+    omega = jnp.asarray(2 * np.pi * f_hz)
+
+    params = [heave2dof.Params.ga_urban_maglev(load) for load in LOADS]
+    batch = jax.tree.map(lambda *x: jnp.stack(x), *params)
+    inputs = jnp.stack([roughness_psd(omega, SPEED, m) for m in ROUGHNESS])  # (2, n)
+    pad = guideway.spectra.pad_averaging(omega, SPEED, PAD_LENGTH)
+    inputs = jnp.stack([inputs, inputs * pad])  # (pad option, roughness, n)
+
+    @jax.jit
+    def evaluate(batch, inputs):
+        def one_load(p):
+            psd = jax.vmap(jax.vmap(lambda g: carbody_acc_psd(p, omega, g)))(inputs)
+            return psd, ride.band_rms(omega, psd, bands)
+
+        return jax.vmap(one_load)(batch)
+
+    t0 = time.perf_counter()
+    psd, brms = jax.block_until_ready(evaluate(batch, inputs))
+    t_eval = time.perf_counter() - t0
+    psd, brms = np.asarray(psd), np.asarray(brms)  # (load, pad, roughness, ...)
+
+    # Wk-weighted and unweighted totals per case (per-Hz PSD for ISO 2631-1)
+    psd_hz = np.asarray(ride.psd_per_hz(psd))
+    a_wk = np.asarray(ride.iso2631.weighted_rms(f_hz, psd_hz, "Wk"))
+    total = np.sqrt(np.sum(brms**2, axis=-1))  # 1–80 Hz bands
+
+    H_disp = np.asarray(
+        heave2dof.freqresp_guideway(params[1], omega, outputs=("carbody_disp",))[0, 0]
+    )
+    peak_hz = find_peaks_hz(f_hz, np.abs(H_disp))
+    lam = np.asarray(lti.poles(heave2dof.state_space(params[1])))
+    modal_hz = sorted(np.abs(lam[lam.imag > 0]) / (2 * np.pi))  # undamped natural frequencies
+    return dict(
+        bands=bands,
+        f_hz=f_hz,
+        psd=psd,
+        brms=brms,
+        a_wk=a_wk,
+        total=total,
+        peak_hz=peak_hz,
+        modal_hz=modal_hz,
+        t_eval=t_eval,
+    )
+
+
+def summarise(r):
+    bands, brms = r["bands"], r["brms"]
+    half = LOADS.index("half")
+    centers = bands.center_hz
+    iso = {
+        f"reduced_comfort_{T}h": np.asarray(
+            ride.iso2631.boundary(centers, "vertical", exposure_h=T, kind="reduced_comfort")
+        )
+        for T in (1, 8)
+    }
+    iso.update(
+        {
+            f"fdp_{T}h": np.asarray(
+                ride.iso2631.boundary(centers, "vertical", exposure_h=T, kind="fdp")
+            )
+            for T in (1, 8)
+        }
+    )
+    primary_hz = max(r["peak_hz"])
+    primary_band = int(
+        np.flatnonzero((bands.lower_hz <= primary_hz) & (primary_hz < bands.upper_hz))[0]
+    )
+    pad_reduction = {
+        m: float(brms[half, 0, j, primary_band] / brms[half, 1, j, primary_band])
+        for j, m in enumerate(ROUGHNESS)
+    }
+    margin_1h = {
+        m: float(np.min(iso["reduced_comfort_1h"] / brms[half, 1, j]))
+        for j, m in enumerate(ROUGHNESS)
+    }
+    margin_1h_no_pad = {
+        m: float(np.min(iso["reduced_comfort_1h"] / brms[half, 0, j]))
+        for j, m in enumerate(ROUGHNESS)
+    }
+
+    def table(load_index):
+        return {
+            ("pad_averaged" if k else "no_pad"): {
+                m: brms[load_index, k, j].tolist() for j, m in enumerate(ROUGHNESS)
+            }
+            for k in (0, 1)
+        }
+
+    return {
+        "speed_m_s": SPEED,
+        "sigma_m": SIGMA,
+        "module_length_m": MODULE_LENGTH,
+        "pad_length_m": PAD_LENGTH,
+        "peak_hz": r["peak_hz"],
+        "modal_hz": [float(x) for x in r["modal_hz"]],
+        "primary_band_hz": bands.nominal_hz[primary_band],
+        "pad_reduction_primary_band": pad_reduction["random_walk"],
+        "pad_reduction_primary_band_by_roughness": pad_reduction,
+        "iso_1h_margin": min(margin_1h.values()),
+        "iso_1h_margin_by_roughness": margin_1h,
+        "iso_1h_margin_without_pad_averaging": margin_1h_no_pad,
+        "wk_rms_m_s2": {
+            load: {
+                ("pad_averaged" if k else "no_pad"): {
+                    m: float(r["a_wk"][i, k, j]) for j, m in enumerate(ROUGHNESS)
+                }
+                for k in (0, 1)
+            }
+            for i, load in enumerate(LOADS)
+        },
+        # the paper's comparison is of the 1–80 Hz band charts against ISO 2631 (1978)
+        "full_smoother_than_empty": bool(
+            np.all(brms[LOADS.index("full")] < brms[LOADS.index("empty")])
+        ),
+        "total_1_80hz_rms_m_s2": {
+            load: {
+                ("pad_averaged" if k else "no_pad"): {
+                    m: float(r["total"][i, k, j]) for j, m in enumerate(ROUGHNESS)
+                }
+                for k in (0, 1)
+            }
+            for i, load in enumerate(LOADS)
+        },
+        "bands": {
+            "nominal_hz": list(bands.nominal_hz),
+            "center_hz": bands.center_hz.tolist(),
+            "lower_hz": bands.lower_hz.tolist(),
+            "upper_hz": bands.upper_hz.tolist(),
+        },
+        "band_rms_m_s2": {load: table(i) for i, load in enumerate(LOADS)},
+        "iso2631_vertical_m_s2": {k: v.tolist() for k, v in iso.items()},
+        "evaluate_s": r["t_eval"],
+        "n_freq": int(r["f_hz"].size),
+    }
+
+
+def plot(r, s, path):
+    plt = plotting.use_agg()
+    bands, brms = r["bands"], r["brms"]
+    c = bands.center_hz
+    half = LOADS.index("half")
+    iso = s["iso2631_vertical_m_s2"]
+    names = {"random_walk": "random-walk modules (eq. 2)", "power_law": "power law A/k² (eq. 3)"}
+    colors = {"random_walk": "C0", "power_law": "C3"}
+
+    def draw_iso(ax, which=("1h", "8h")):
+        for T, shade in (("1h", "0.15"), ("8h", "0.55")):
+            if T in which:
+                ax.loglog(
+                    c,
+                    iso[f"reduced_comfort_{T}"],
+                    color=shade,
+                    ls="--",
+                    lw=1.3,
+                    label=f"ISO 2631 reduced comfort {T[:-1]} h",
+                )
+                ax.loglog(
+                    c,
+                    iso[f"fdp_{T}"],
+                    color=shade,
+                    ls=":",
+                    lw=1.3,
+                    label=f"ISO 2631 fatigue-decreased proficiency {T[:-1]} h",
+                )
+
+    fig, axes = plt.subplots(1, 3, figsize=(17, 6.6))
+    ax = axes[0]
+    draw_iso(ax)
+    for j, m in enumerate(ROUGHNESS):
+        plotting.band_chart(
+            ax, c, brms[half, 1, j], label=f"{names[m]}, pad-averaged", color=colors[m]
+        )
+        plotting.band_chart(
+            ax,
+            c,
+            brms[half, 0, j],
+            label=f"{names[m]}, no pad averaging",
+            color=colors[m],
+            ls=":",
+            alpha=0.7,
+        )
+    ax.set_title(f"Half-full vehicle at {SPEED:.0f} m/s (cf. GA Fig. 2)")
+    ax.set_ylim(1e-6, 30)
+
+    ax = axes[1]
+    draw_iso(ax, which=("1h",))
+    for i, load in enumerate(LOADS):
+        for j, m in enumerate(ROUGHNESS):
+            aw = s["wk_rms_m_s2"][load]["pad_averaged"][m] * 1e3
+            plotting.band_chart(
+                ax,
+                c,
+                brms[i, 1, j],
+                color=f"C{i + 4}",
+                ls="-" if j == 0 else "--",
+                label=f"{load}, {m.replace('_', ' ')} (a_w,Wk = {aw:.1f} mm/s²)",
+            )
+    ax.set_title("Load cases (pad-averaged): empty, half, full")
+    ax.set_ylim(1e-6, 30)
+
+    ax = axes[2]
+    f = r["f_hz"]
+    for j, m in enumerate(ROUGHNESS):
+        ax.loglog(
+            f, r["psd"][half, 1, j] * 2 * np.pi, color=colors[m], label=f"{names[m]}, pad-averaged"
+        )
+        ax.loglog(
+            f,
+            r["psd"][half, 0, j] * 2 * np.pi,
+            color=colors[m],
+            ls=":",
+            alpha=0.7,
+            label=f"{names[m]}, no pad averaging",
+        )
+    for pk in s["peak_hz"]:
+        ax.axvline(pk, color="0.5", lw=0.8)
+        ax.annotate(
+            f"{pk:.2f} Hz",
+            (pk, 1.0),
+            xytext=(3, 0),
+            textcoords="offset points",
+            rotation=90,
+            fontsize=8,
+            va="top",
+        )
+    ax.set_xlabel("frequency [Hz]")
+    ax.set_ylabel("car-body acceleration PSD, one-sided [(m/s²)²/Hz]")
+    ax.set_title("Half-full vehicle: acceleration PSD (resonances marked)")
+    ax.set_ylim(1e-9, 3.0)
+    ax.grid(True, which="both", alpha=0.3)
+    for ax in axes:
+        ax.legend(
+            fontsize=7.5, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2, frameon=False
+        )
+    return plotting.save(fig, path)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--out", type=Path, default=Path("results/ga_urban_maglev_ride"))
+    ap.add_argument("--smoke", action="store_true", help="coarser frequency grid (for tests)")
+    args = ap.parse_args(argv)
+    args.out.mkdir(parents=True, exist_ok=True)
+
+    r = run(n_freq=1500 if args.smoke else 6000)
+    s = summarise(r)
+    plot(r, s, args.out / "ga_urban_maglev_ride.png")
+    (args.out / "summary.json").write_text(json.dumps(s, indent=2))
+
+    print(f"GA Urban Maglev ride quality at {SPEED:.0f} m/s (half-full unless stated)")
+    print(
+        f"  resonance peaks (|T|)            : {', '.join(f'{x:.2f}' for x in s['peak_hz'])} Hz"
+        "   [paper ~0.9 and ~11 Hz]"
+    )
+    print(
+        f"  pad-averaging reduction, {s['primary_band_hz']} Hz band: "
+        + ", ".join(
+            f"{k} {v:.1f}x" for k, v in s["pad_reduction_primary_band_by_roughness"].items()
+        )
+        + "   [paper ~10x]"
+    )
+    print(
+        "  ISO 1 h reduced-comfort margin   : "
+        + ", ".join(f"{k} {v:.2f}" for k, v in s["iso_1h_margin_by_roughness"].items())
+        + " (pad-averaged; > 1 is below the boundary)"
+    )
+    print(
+        "  ... without pad averaging        : "
+        + ", ".join(f"{k} {v:.2f}" for k, v in s["iso_1h_margin_without_pad_averaging"].items())
+    )
+    print("  Wk-weighted RMS (pad-averaged, random walk / power law) [m/s²]:")
+    for load in LOADS:
+        w = s["wk_rms_m_s2"][load]["pad_averaged"]
+        print(f"    {load:6s} {w['random_walk']:.4f} / {w['power_law']:.4f}")
+    print(f"  full vehicle smoother than empty : {s['full_smoother_than_empty']}")
+    print(f"  wrote {args.out / 'ga_urban_maglev_ride.png'} and {args.out / 'summary.json'}")
+    return s
+
+
+if __name__ == "__main__":
+    main()
