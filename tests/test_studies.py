@@ -1,0 +1,60 @@
+"""The studies run in smoke mode and show the papers' headline results."""
+
+import importlib.util
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+STUDIES = Path(__file__).resolve().parents[1] / "studies"
+
+
+def load(name):
+    spec = importlib.util.spec_from_file_location(name, STUDIES / f"{name}.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.fixture(scope="module")
+def ga(tmp_path_factory):
+    out = tmp_path_factory.mktemp("ga")
+    load("ga_urban_maglev_ride").main(["--smoke", "--out", str(out)])
+    return out, json.loads((out / "summary.json").read_text())
+
+
+def test_ga_outputs_written(ga):
+    out, s = ga
+    png = out / "ga_urban_maglev_ride.png"
+    assert png.stat().st_size > 50_000
+    assert len(s["bands"]["nominal_hz"]) == 20
+    for load in ("empty", "half", "full"):
+        for pad in ("pad_averaged", "no_pad"):
+            for model in ("random_walk", "power_law"):
+                v = np.asarray(s["band_rms_m_s2"][load][pad][model])
+                assert v.shape == (20,) and np.all(np.isfinite(v)) and np.all(v > 0)
+
+
+def test_ga_headline_results(ga):
+    """PAPERS.md §1a: peaks near 0.8-0.9 and 11-12 Hz; pad averaging lowers the primary band
+    about tenfold; below the ISO 1 h reduced-comfort boundary; full rides smoother than empty."""
+    _, s = ga
+    secondary, primary = sorted(s["peak_hz"])
+    assert len(s["peak_hz"]) == 2
+    assert 0.7 < secondary < 0.95
+    assert 11.0 < primary < 12.5
+    assert 5.0 < s["pad_reduction_primary_band"] < 20.0
+    assert s["iso_1h_margin"] > 1.0
+    assert s["full_smoother_than_empty"]
+    # the power law is the rougher guideway in every band (GA: the upper curve of Fig. 2)
+    half = s["band_rms_m_s2"]["half"]["pad_averaged"]
+    assert np.all(np.asarray(half["power_law"]) > np.asarray(half["random_walk"]))
+
+
+def test_bench_freqresp_smoke(tmp_path):
+    s = load("bench_freqresp").main(["--smoke", "--out", str(tmp_path)])
+    saved = json.loads((tmp_path / "summary.json").read_text())
+    for key in ("speedup_vs_control", "designs_x_freqs_per_s", "compile_s"):
+        assert saved[key] == s[key] and saved[key] >= 0
+    assert s["max_rel_diff_vs_control"] < 1e-9
