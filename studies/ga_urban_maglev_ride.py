@@ -96,6 +96,7 @@ def run(n_freq: int):
     # Wk-weighted and unweighted totals per case (per-Hz PSD for ISO 2631-1)
     psd_hz = np.asarray(ride.psd_per_hz(psd))
     a_wk = np.asarray(ride.iso2631.weighted_rms(f_hz, psd_hz, "Wk"))
+    wz = np.asarray(ride.sperling.wz(f_hz, psd_hz, "vertical"))
     total = np.sqrt(np.sum(brms**2, axis=-1))  # 1–80 Hz bands
 
     H_disp = np.asarray(
@@ -110,6 +111,7 @@ def run(n_freq: int):
         psd=psd,
         brms=brms,
         a_wk=a_wk,
+        wz=wz,
         total=total,
         peak_hz=peak_hz,
         modal_hz=modal_hz,
@@ -173,6 +175,15 @@ def summarise(r):
         "iso_1h_margin": min(margin_1h.values()),
         "iso_1h_margin_by_roughness": margin_1h,
         "iso_1h_margin_without_pad_averaging": margin_1h_no_pad,
+        "sperling_wz": {
+            load: {
+                ("pad_averaged" if k else "no_pad"): {
+                    m: float(r["wz"][i, k, j]) for j, m in enumerate(ROUGHNESS)
+                }
+                for k in (0, 1)
+            }
+            for i, load in enumerate(LOADS)
+        },
         "wk_rms_m_s2": {
             load: {
                 ("pad_averaged" if k else "no_pad"): {
@@ -342,11 +353,18 @@ def main(argv=None):
         "  ... without pad averaging        : "
         + ", ".join(f"{k} {v:.2f}" for k, v in s["iso_1h_margin_without_pad_averaging"].items())
     )
-    print("  Wk-weighted RMS (pad-averaged, random walk / power law) [m/s²]:")
+    print("  pad-averaged, random walk / power law:")
+    print("    load    1-80 Hz RMS [m/s²]   Wk a_w 0.05-120 Hz [m/s²]   Sperling Wz")
     for load in LOADS:
+        t = s["total_1_80hz_rms_m_s2"][load]["pad_averaged"]
         w = s["wk_rms_m_s2"][load]["pad_averaged"]
-        print(f"    {load:6s} {w['random_walk']:.4f} / {w['power_law']:.4f}")
-    print(f"  full vehicle smoother than empty : {s['full_smoother_than_empty']}")
+        z = s["sperling_wz"][load]["pad_averaged"]
+        print(
+            f"    {load:6s}  {t['random_walk']:.4f} / {t['power_law']:.4f}"
+            f"      {w['random_walk']:.4f} / {w['power_law']:.4f}"
+            f"             {z['random_walk']:.2f} / {z['power_law']:.2f}"
+        )
+    print(f"  full smoother than empty in every 1-80 Hz band: {s['full_smoother_than_empty']}")
     print(f"  wrote {args.out / 'ga_urban_maglev_ride.png'} and {args.out / 'summary.json'}")
     return s
 
