@@ -20,6 +20,17 @@ With c1 = 0 (the paper's case) the ``guideway_rate`` column of B is zero.
 
 Outputs: ``carbody_acc`` z̈2 [m/s²], ``carbody_disp`` z2 [m], ``gap`` z1 − r (magnet frame minus
 guideway, the levitation-gap variation) [m], ``stroke`` z2 − z1 (secondary deflection) [m].
+
+Nonlinear variant (GA §3.3: "a third degree polynomial was fit to the non-linear primary spring").
+The primary restoring force on the magnet frame is the cubic in the gap variation δ = z1 − r
+
+.. math:: F_1 = -(k_1 δ + k_{12} δ^2 + k_{13} δ^3) - c_1 \dot δ,
+
+simulated with diffrax through :func:`vector_field` / :func:`outputs`. The paper does not print
+its coefficients; :func:`cubic_primary_coefficients` gives our documented choice (the cubic
+Taylor polynomial of the Halbach lift's exponential gap law). With k12 = k13 = 0 (the default) the
+vector field is exactly the linear model of :func:`state_space`, which is its linearisation at
+δ = 0 in every case.
 """
 
 from __future__ import annotations
@@ -29,7 +40,7 @@ import jax
 import jax.numpy as jnp
 
 from .. import lti
-from .._checks import check_choice, check_positive
+from .._checks import check_choice, check_finite, check_positive
 
 __all__ = [
     "Params",
@@ -73,15 +84,21 @@ class Params(eqx.Module):
     """Secondary stiffness [N/m]."""
     c2: jax.Array = eqx.field(converter=_as_float)
     """Secondary damping [N·s/m]."""
+    k1_2: jax.Array = eqx.field(converter=_as_float, default=0.0)
+    """Quadratic coefficient of the primary force law [N/m²] (0: linear primary)."""
+    k1_3: jax.Array = eqx.field(converter=_as_float, default=0.0)
+    """Cubic coefficient of the primary force law [N/m³] (0: linear primary)."""
 
     def __check_init__(self):
         for name in ("m1", "m2", "k1", "k2"):
             check_positive(name, getattr(self, name))
         for name in ("c1", "c2"):
             check_positive(name, getattr(self, name), allow_zero=True)
+        for name in ("k1_2", "k1_3"):
+            check_finite(name, getattr(self, name))
 
     @classmethod
-    def ga_urban_maglev(cls, load: str = "half") -> Params:
+    def ga_urban_maglev(cls, load: str = "half", primary: str = "linear") -> Params:
         r"""The GA Urban Maglev values (GA eq. 8, at 20 m/s).
 
         k1 = 2.728e7 N/m (velocity dependent in the paper; this is its 20 m/s value), c1 = 0
@@ -90,8 +107,13 @@ class Params(eqx.Module):
         (``"empty"``) — the vehicle masses the paper quotes, used as the car-body side as the paper
         does. m1 = 4 860 kg is assumed: the 1-D model does not state it; it is the six-dof model's
         levitation-primary mass, and it places the peaks near the paper's (≈0.8 Hz and ≈11.9 Hz).
+
+        ``primary="cubic"`` adds the nonlinear primary of :func:`cubic_primary_coefficients`
+        (GA §3.3); ``"linear"`` (default) leaves k12 = k13 = 0.
         """
         check_choice("load", load, tuple(_GA_CARBODY_MASS))
+        check_choice("primary", primary, ("linear", "cubic"))
+        k12, k13 = cubic_primary_coefficients(2.728e7) if primary == "cubic" else (0.0, 0.0)
         return cls(
             m1=4860.0,
             m2=_GA_CARBODY_MASS[load],
@@ -99,6 +121,8 @@ class Params(eqx.Module):
             c1=0.0,
             k2=3.317e5,
             c2=2.8e4,
+            k1_2=k12,
+            k1_3=k13,
         )
 
 
@@ -154,3 +178,76 @@ def freqresp_guideway(params: Params, omega, outputs=OUTPUTS, **kwargs) -> jax.A
 def natural_frequencies(params: Params) -> tuple[jax.Array, jax.Array]:
     r"""Uncoupled natural frequencies of GA eq. 5 [rad/s]: ω1 = √(k1/m1), ω2 = √(k2/m2)."""
     return jnp.sqrt(params.k1 / params.m1), jnp.sqrt(params.k2 / params.m2)
+
+
+# --------------------------------------------------------------------------------------------
+# Nonlinear (cubic primary) time-domain model
+# --------------------------------------------------------------------------------------------
+
+#: Halbach wavelength of the GA magnets [m] (PAPERS.md §1b: λ = 0.4 m).
+GA_HALBACH_WAVELENGTH = 0.4
+
+
+def cubic_primary_coefficients(k1, wavelength=GA_HALBACH_WAVELENGTH):
+    r"""Documented choice for the GA cubic primary spring (the paper does not print its fit).
+
+    The Halbach lift falls exponentially with the gap, F ∝ exp(−2kδ) with k = 2π/λ (PAPERS.md §1b,
+    eq. 9 reading). Scaling that law so that its slope at δ = 0 equals the paper's equivalent
+    stiffness k1, F = F0·exp(−2kδ) with F0 = k1/(2k), and keeping its cubic Taylor polynomial:
+
+    .. math:: F(δ) - F_0 ≈ -k_1 δ + k_1 k δ^2 - \tfrac{2}{3} k_1 k^2 δ^3,
+
+    so k12 = −k1·k [N/m²] and k13 = (2/3)·k1·k² [N/m³] in F1 = −(k1 δ + k12 δ² + k13 δ³). For GA
+    (k1 = 2.728e7 N/m, λ = 0.4 m): k12 = −4.285e8 N/m², k13 = 4.487e9 N/m³; the correction is
+    k·δ ≈ 4.7 % of the linear force at δ = 3 mm. (The paper's k1 also contains the series
+    stiffness of the array support and the track, which this scaling lumps in.)
+
+    Arguments:
+        k1: linear primary stiffness [N/m].
+        wavelength: Halbach wavelength λ [m].
+
+    Returns:
+        ``(k12, k13)``.
+    """
+    check_positive("k1", k1, unit="N/m")
+    check_positive("wavelength", wavelength, unit="m")
+    k = 2 * jnp.pi / wavelength
+    return -k1 * k, (2.0 / 3.0) * k1 * k**2
+
+
+def primary_force(params: Params, delta, delta_rate):
+    r"""Primary force on the magnet frame [N]: −(k1 δ + k12 δ² + k13 δ³) − c1 δ̇.
+
+    ``delta`` = z1 − r [m] (gap variation), ``delta_rate`` its rate [m/s].
+    """
+    p = params
+    return -(p.k1 * delta + p.k1_2 * delta**2 + p.k1_3 * delta**3) - p.c1 * delta_rate
+
+
+def _accelerations(y, r, rdot, p):
+    z1, z2, v1, v2 = y[0], y[1], y[2], y[3]
+    f2 = p.k2 * (z1 - z2) + p.c2 * (v1 - v2)  # secondary force on the car body
+    a1 = (primary_force(p, z1 - r, v1 - rdot) - f2) / p.m1
+    a2 = f2 / p.m2
+    return a1, a2
+
+
+def vector_field(t, y, args):
+    r"""dy/dt for diffrax; ``y`` = (z1, z2, ż1, ż2) (module state layout).
+
+    ``args = (params, guideway)`` where ``guideway(t) -> (r, ṙ)`` gives the guideway elevation
+    [m] and its rate [m/s] under the vehicle at time t (e.g. a ``guideway.profiles.Traverse``).
+    """
+    params, guideway = args
+    r, rdot = guideway(t)
+    a1, a2 = _accelerations(y, r, rdot, params)
+    return jnp.stack([y[2], y[3], a1, a2])
+
+
+def outputs(t, y, args) -> dict:
+    """Named outputs at time t (module docstring: ``carbody_acc``, ``carbody_disp``, ``gap``,
+    ``stroke``) for :func:`maglev_jax.simulate.simulate`."""
+    params, guideway = args
+    r, rdot = guideway(t)
+    _, a2 = _accelerations(y, r, rdot, params)
+    return {"carbody_acc": a2, "carbody_disp": y[1], "gap": y[0] - r, "stroke": y[1] - y[0]}

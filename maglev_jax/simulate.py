@@ -1,0 +1,204 @@
+r"""Time-domain simulation of nonlinear models with diffrax.
+
+A model exposes ``vector_field(t, y, args) -> dy/dt`` and optionally ``outputs(t, y, args) ->
+dict`` (ARCHITECTURE.md). :func:`simulate` wraps ``diffrax.diffeqsolve`` and returns a
+:class:`Trajectory` with the saved times and states, the named outputs evaluated at the saved
+times, solver statistics and the result code.
+
+Recompilation: ``simulate`` is compiled with ``equinox.filter_jit``. Everything that is an array —
+the initial state, ``t1``, the save times, ``rtol``/``atol`` and every array inside ``args`` (model
+parameters, guideway profiles), with Python floats in ``args`` and ``y0`` converted to arrays
+here — is a traced input, so new values do not recompile. Python callables and the solver are
+static (compiled once per object), as are the number of save times and ``max_steps``.
+
+Errors (the house's third tier): with ``throw=True`` a failed solve raises at run time (diffrax's
+``EquinoxRuntimeError`` with the reason, e.g. ``max_steps`` reached); with ``throw=False`` the
+failure is reported in :attr:`Trajectory.result` / :attr:`Trajectory.ok` and the states after the
+failure are ``inf`` — check ``ok`` before using them. Under ``vmap`` use ``throw=False`` and
+inspect ``ok`` per case.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import diffrax
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from ._checks import check_positive, is_concrete
+
+__all__ = ["simulate", "Trajectory"]
+
+
+class Trajectory(eqx.Module):
+    """The result of :func:`simulate`.
+
+    Attributes:
+        ts: saved times ``(n_save,)`` [s].
+        ys: saved states ``(n_save, n_states)`` (or the pytree of the state).
+        outputs: ``{name: (n_save, ...)}`` from the model's ``outputs`` function (empty if none).
+        stats: solver statistics (``num_steps``, ``num_accepted_steps``, ``num_rejected_steps``).
+        result: diffrax's result code (``diffrax.RESULTS``).
+    """
+
+    ts: jax.Array
+    ys: Any
+    outputs: dict
+    stats: dict
+    result: Any
+
+    @property
+    def ok(self) -> jax.Array:
+        """True where the solve succeeded."""
+        return self.result == diffrax.RESULTS.successful
+
+
+@eqx.filter_jit
+def _solve(
+    vector_field,
+    outputs_fn,
+    solver,
+    y0,
+    t0,
+    t1,
+    dt0,
+    ts,
+    args,
+    rtol,
+    atol,
+    jump_ts,
+    max_steps,
+    throw,
+    adjoint,
+):
+    controller = diffrax.PIDController(rtol=rtol, atol=atol)
+    if jump_ts is not None:
+        controller = diffrax.ClipStepSizeController(controller, jump_ts=jump_ts)
+    sol = diffrax.diffeqsolve(
+        diffrax.ODETerm(vector_field),
+        solver,
+        t0,
+        t1,
+        dt0,
+        y0,
+        args=args,
+        saveat=diffrax.SaveAt(ts=ts),
+        stepsize_controller=controller,
+        max_steps=max_steps,
+        throw=throw,
+        adjoint=adjoint,
+    )
+    outs = {}
+    if outputs_fn is not None:
+        outs = jax.vmap(lambda t, y: outputs_fn(t, y, args))(sol.ts, sol.ys)
+    stats = {k: sol.stats[k] for k in ("num_steps", "num_accepted_steps", "num_rejected_steps")}
+    return Trajectory(sol.ts, sol.ys, outs, stats, sol.result)
+
+
+def _float_to_array(x):
+    if isinstance(x, float | np.floating) or (isinstance(x, np.ndarray) and x.dtype.kind == "f"):
+        return jnp.asarray(x, dtype=jnp.result_type(float))
+    return x
+
+
+def simulate(
+    vector_field: Callable,
+    y0,
+    t1,
+    *,
+    args=None,
+    t0=0.0,
+    dt0=None,
+    saveat=None,
+    n_save: int | None = None,
+    outputs: Callable | None = None,
+    solver=None,
+    rtol=1e-6,
+    atol=1e-9,
+    max_steps: int = 100_000,
+    jump_ts=None,
+    throw: bool = True,
+    adjoint=None,
+) -> Trajectory:
+    r"""Integrate :math:`\dot y = f(t, y, \text{args})` from ``t0`` to ``t1`` with diffrax.
+
+    Arguments:
+        vector_field: ``f(t, y, args)`` (a model's ``vector_field``).
+        y0: initial state.
+        t1: end time [s] (> t0).
+        args: the model's arguments (parameters, excitation), any pytree of arrays.
+        t0: start time [s].
+        dt0: initial step [s]; ``None`` lets the adaptive controller choose.
+        saveat: 1-D array of save times within [t0, t1]; alternatively ``n_save`` equally spaced
+            times from t0 to t1 inclusive. One of them is required.
+        outputs: ``outputs(t, y, args) -> dict`` evaluated at the save times (a model's
+            ``outputs``).
+        solver: a diffrax solver (default ``diffrax.Tsit5()``, explicit 5th order; use
+            ``diffrax.Kvaerno5()`` for stiff models).
+        rtol, atol: tolerances of the PID step-size controller (arrays: new values don't
+            recompile).
+        max_steps: bound on the number of steps (static); exceeding it is a solver failure.
+        jump_ts: times of known discontinuities of the vector field (girder joints, switch
+            knees); the step-size controller steps exactly onto them.
+        throw: raise on solver failure (``True``) or report it in ``Trajectory.result``.
+        adjoint: a diffrax adjoint (default ``RecursiveCheckpointAdjoint``: reverse-mode safe).
+    """
+    if not callable(vector_field):
+        raise TypeError(f"vector_field must be callable f(t, y, args); got {vector_field!r}")
+    if outputs is not None and not callable(outputs):
+        raise TypeError(f"outputs must be callable outputs(t, y, args) -> dict; got {outputs!r}")
+    if (saveat is None) == (n_save is None):
+        raise ValueError("give exactly one of saveat (an array of save times) or n_save")
+    dtype = jnp.result_type(float)
+    t0 = jnp.asarray(t0, dtype)
+    t1 = jnp.asarray(t1, dtype)
+    if is_concrete((t0, t1)) and not float(t1) > float(t0):
+        raise ValueError(f"t1 must be greater than t0 = {float(t0)}; got t1 = {float(t1)}")
+    if saveat is None:
+        if not isinstance(n_save, int) or n_save < 1:
+            raise ValueError(f"n_save must be a positive int; got {n_save!r}")
+        ts = t0 + (t1 - t0) * jnp.linspace(0.0, 1.0, n_save, dtype=dtype)
+    else:
+        ts = jnp.asarray(saveat, dtype)
+        if ts.ndim != 1 or ts.shape[0] < 1:
+            raise ValueError(f"saveat must be a non-empty 1-D array of times; got {ts.shape}")
+        if is_concrete((ts, t0, t1)):
+            tsn = np.asarray(ts)
+            if np.any(np.diff(tsn) < 0) or tsn[0] < float(t0) or tsn[-1] > float(t1):
+                raise ValueError("saveat must be non-decreasing times within [t0, t1]")
+    check_positive("rtol", rtol)
+    check_positive("atol", atol)
+    if dt0 is not None:
+        check_positive("dt0", dt0, unit="s")
+        dt0 = jnp.asarray(dt0, dtype)
+    if not isinstance(max_steps, int) or max_steps < 1:
+        raise ValueError(f"max_steps must be a positive int; got {max_steps!r}")
+    solver = diffrax.Tsit5() if solver is None else solver
+    adjoint = diffrax.RecursiveCheckpointAdjoint() if adjoint is None else adjoint
+    if jump_ts is not None:
+        jump_ts = jnp.asarray(jump_ts, dtype)
+    # Python floats would be compile-time constants under filter_jit: make them traced arrays so
+    # that new parameter values reuse the compiled solve (ints and bools stay static structure).
+    args = jax.tree.map(_float_to_array, args)
+    y0 = jax.tree.map(_float_to_array, y0)
+    return _solve(
+        vector_field,
+        outputs,
+        solver,
+        y0,
+        t0,
+        t1,
+        dt0,
+        ts,
+        args,
+        jnp.asarray(rtol, dtype),
+        jnp.asarray(atol, dtype),
+        jump_ts,
+        max_steps,
+        throw,
+        adjoint,
+    )
