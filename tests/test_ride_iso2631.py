@@ -243,3 +243,24 @@ def test_vibration_total():
     )
     with pytest.raises(ValueError, match="k"):
         iso2631.vibration_total(1.0, 1.0, 1.0, k=(1.0, -1.0, 1.0))
+
+
+def test_weighted_rms_series_matches_frequency_domain_for_sinusoids():
+    import jax.numpy as jnp
+
+    from maglev_jax.ride import iso2631 as iso
+
+    dt, n = 1e-3, 40_000  # 40 s: whole periods of every tone below
+    t = jnp.arange(n) * dt
+    tones = ((1.0, 0.3), (5.0, 0.2), (12.5, 0.1))
+    acc = sum(a * jnp.sin(2 * jnp.pi * f * t + f) for f, a in tones)
+    expected = np.sqrt(
+        sum((a**2 / 2) * float(iso.weighting_magnitude(f, "Wk")) ** 2 for f, a in tones)
+    )
+    np.testing.assert_allclose(iso.weighted_rms_series(acc, dt, "Wk"), expected, rtol=1e-10)
+    batch = jnp.stack([acc, 2 * acc])
+    np.testing.assert_allclose(
+        iso.weighted_rms_series(batch, dt, "Wk"), [expected, 2 * expected], rtol=1e-10
+    )
+    with pytest.raises(ValueError, match="dt"):
+        iso.weighted_rms_series(acc, 0.0, "Wk")

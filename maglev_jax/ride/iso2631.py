@@ -30,6 +30,7 @@ __all__ = [
     "weighting",
     "weighting_magnitude",
     "weighted_rms",
+    "weighted_rms_series",
     "boundary",
     "comfort_label",
     "vibration_total",
@@ -177,6 +178,47 @@ def weighted_rms(
     w = weighting(f, name, variant=variant)
     w2 = jnp.real(w) ** 2 + jnp.imag(w) ** 2
     return jnp.sqrt(jnp.trapezoid(w2 * g, f, axis=-1))
+
+
+def weighted_rms_series(
+    acc: Any, dt: Any, name: str, *, variant: str | None = None, axis: int = -1
+) -> jnp.ndarray:
+    r"""Frequency-weighted RMS :math:`a_w` of a sampled acceleration time series [m/s²].
+
+    The record is weighted in the frequency domain: with :math:`A_k` its discrete Fourier
+    transform at :math:`f_k = k/(N\,\Delta t)`, Parseval gives
+
+    .. math:: a_w^2 = \frac{1}{N^2}\sum_{k} |W(f_k)|^2 |A_k|^2
+
+    over the two-sided spectrum (W(0) = 0: the band-limiting high-pass removes the mean). This is
+    the time-domain counterpart of :func:`weighted_rms` (ISO 2631-1:1997 §6.4.2 with the weighting
+    applied as an ideal, zero-phase filter); it treats the record as periodic, so use records much
+    longer than the weighting's 0.4 Hz high-pass time constant.
+
+    Args:
+        acc: acceleration samples [m/s²], time along ``axis``.
+        dt: sample spacing [s] (> 0).
+        name, variant: the weighting, see :func:`weighting`.
+        axis: the time axis.
+
+    Returns:
+        :math:`a_w` in m/s² with ``axis`` removed.
+    """
+    check_positive("dt", dt, unit="s")
+    a = jnp.moveaxis(jnp.asarray(acc), axis, -1)
+    n = a.shape[-1]
+    if n < 2:
+        raise ValueError(f"acc must hold at least 2 samples along axis {axis}; got {n}")
+    spec = jnp.fft.rfft(a, axis=-1)
+    f = jnp.fft.rfftfreq(n, dt)
+    w = weighting(f[1:], name, variant=variant)
+    w2 = jnp.concatenate([jnp.zeros(1), jnp.real(w) ** 2 + jnp.imag(w) ** 2])
+    # one-sided sum: every bin but DC (and Nyquist for even n) counts twice
+    mult = jnp.full(f.shape, 2.0).at[0].set(1.0)
+    if n % 2 == 0:
+        mult = mult.at[-1].set(1.0)
+    power = mult * w2 * (jnp.real(spec) ** 2 + jnp.imag(spec) ** 2)
+    return jnp.sqrt(jnp.sum(power, axis=-1)) / n
 
 
 # ISO 2631 (1978/1985) fatigue-decreased-proficiency levels (RIDE.md table): exposure time in
