@@ -1,0 +1,299 @@
+"""Grid sweeps: vmap+jit once against a Python loop, chunking, sharding over 4 forced CPU
+devices, and the resumable per-chunk store (SIGKILL mid-run, foreign stores, corrupt chunks)."""
+
+import itertools
+import json
+import os
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+import xarray as xr
+
+from maglev_jax import sweep as sweep_module
+from maglev_jax.sweep import open_store, sweep
+
+HELPERS = Path(__file__).resolve().parent / "sweep_helpers"
+sys.path.insert(0, str(HELPERS))
+import sweep_cases  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+N_CHUNKS = 3  # 12 cases in chunks of 5
+
+
+def run_shared(**kw):
+    kw = {"chunk_size": sweep_cases.CHUNK, "progress": False, "units": sweep_cases.UNITS, **kw}
+    return sweep(sweep_cases.ride_case, sweep_cases.AXES, **kw)
+
+
+@pytest.fixture(scope="module")
+def reference():
+    """The shared sweep, uninterrupted, no store."""
+    return run_shared()
+
+
+def run_helper(*args, extra_env=None):
+    env = {**os.environ, "JAX_ENABLE_X64": "1", **(extra_env or {})}
+    return subprocess.run(
+        [sys.executable, str(HELPERS / "run_sweep.py"), *args],
+        cwd=ROOT,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+
+
+def chunk_files(store):
+    return sorted(p.name for p in Path(store).glob("chunk_*.npz"))
+
+
+def test_matches_python_loop_with_array_output(reference):
+    ds = reference
+    speeds, seeds = sweep_cases.AXES["speed"], sweep_cases.AXES["seed"]
+    assert ds["rms"].dims == ("speed", "seed")
+    assert ds["curve"].dims == ("speed", "seed", "curve_dim0")
+    assert ds["curve"].shape == (3, 4, 5)
+    np.testing.assert_array_equal(ds["speed"].values, speeds)
+    np.testing.assert_array_equal(ds["seed"].values, seeds)
+    assert ds["seed"].dtype == seeds.dtype and ds["seed"].dtype.kind == "i"
+    for (i, v), (j, s) in itertools.product(enumerate(speeds), enumerate(seeds)):
+        want = sweep_cases.ride_case(speed=v, seed=s)
+        np.testing.assert_allclose(ds["rms"].values[i, j], want["rms"], rtol=1e-12, atol=0)
+        np.testing.assert_allclose(ds["curve"].values[i, j], want["curve"], rtol=1e-12, atol=1e-15)
+    assert ds["speed"].attrs["units"] == "m/s"
+    assert ds["rms"].attrs["units"] == "m/s^2" and ds["curve"].attrs["units"] == "m/s^2"
+    assert "units" not in ds["seed"].attrs
+    a = ds.attrs
+    assert a["axis_names"] == ["speed", "seed"] and a["axis_sizes"] == [3, 4]
+    assert a["n_cases"] == 12 and a["chunk_size"] == 5 and a["n_chunks"] == N_CHUNKS
+    assert a["chunks_computed"] == N_CHUNKS and a["chunks_loaded"] == 0
+    assert a["fn"] == "sweep_cases:ride_case" and len(a["fn_source_sha256"]) == 64
+    assert a["n_devices"] == len(jax.devices()) and a["compile_time_s"] > 0
+    assert a["cases_per_s"] > 0 and a["wall_time_s"] > 0
+
+
+def test_three_axis_product_is_row_major():
+    axes = {"speed": [10.0, 30.0], "seed": [3, 1, 4], "damping": np.linspace(1e3, 4e3, 4)}
+
+    def case(speed, seed, damping):
+        noise = jax.random.uniform(jax.random.key(seed))
+        return {"acc": speed**2 / damping + noise, "label": speed * 100 + seed + damping * 1e-5}
+
+    ds = sweep(case, axes, chunk_size=5, progress=False)
+    assert ds["acc"].dims == ("speed", "seed", "damping") and ds["acc"].shape == (2, 3, 4)
+    assert ds["seed"].dtype.kind == "i"
+    for idx in itertools.product(*(range(len(v)) for v in axes.values())):
+        kw = {n: np.asarray(v)[k] for (n, v), k in zip(axes.items(), idx, strict=True)}
+        want = case(**kw)
+        for name in ("acc", "label"):
+            np.testing.assert_allclose(ds[name].values[idx], want[name], rtol=1e-12, atol=0)
+
+
+@pytest.mark.parametrize("chunk_size", [1, 7, 1000])
+def test_independent_of_chunk_size(reference, chunk_size):
+    ds = run_shared(chunk_size=chunk_size)
+    xr.testing.assert_allclose(ds, reference, rtol=1e-12, atol=1e-15)
+    assert ds.attrs["chunks_computed"] == -(-12 // chunk_size)
+    n_dev = len(jax.devices())
+    assert ds.attrs["batch_size"] == -(-min(chunk_size, 12) // n_dev) * n_dev
+
+
+def test_traced_and_compiled_once_for_all_chunks():
+    traces = []
+
+    def case(speed, seed):
+        traces.append(1)  # runs only while tracing
+        return {"y": speed * seed}
+
+    calls = []
+    ds = sweep(
+        case,
+        {"speed": np.arange(6.0), "seed": [1, 2]},
+        chunk_size=5,  # 12 cases -> 3 chunks, the last padded from 2 to 5
+        progress=False,
+        on_chunk=lambda i, n: calls.append((i, n)),
+    )
+    assert len(traces) == 1
+    assert calls == [(0, 3), (1, 3), (2, 3)]
+    np.testing.assert_array_equal(ds["y"].values, np.arange(6.0)[:, None] * np.array([1, 2]))
+
+
+def test_four_devices_match_one_device(tmp_path, reference):
+    flags = (os.environ.get("XLA_FLAGS", "") + " --xla_force_host_platform_device_count=4").strip()
+    out = tmp_path / "four.npz"
+    r = run_helper("devices", str(out), extra_env={"XLA_FLAGS": flags, "JAX_PLATFORMS": "cpu"})
+    assert r.returncode == 0, r.stderr[-3000:]
+    with np.load(out) as z:
+        assert int(z["n_devices"]) == 4
+        assert int(z["batch"]) == 8  # chunk_size 5 rounded up to a multiple of 4
+        for name in ("rms", "curve"):
+            np.testing.assert_allclose(z[name], reference[name].values, rtol=1e-12, atol=1e-15)
+
+
+def test_sigkill_then_resume_equals_uninterrupted_run(tmp_path, reference):
+    store = tmp_path / "store"
+    r = run_helper("kill", str(store))
+    assert r.returncode == -signal.SIGKILL, (r.returncode, r.stderr[-3000:])
+    assert chunk_files(store) == ["chunk_000000.npz", "chunk_000001.npz"]
+    assert (store / "meta.json").exists()
+
+    calls = []
+    ds = run_shared(store=store, on_chunk=lambda i, n: calls.append(i))
+    assert ds.attrs["chunks_loaded"] == 2 and ds.attrs["chunks_computed"] == N_CHUNKS - 2
+    assert calls == [2]
+    assert chunk_files(store) == [f"chunk_{i:06d}.npz" for i in range(N_CHUNKS)]
+    xr.testing.assert_equal(ds, reference)  # exact: same compiled program, same batch
+
+    again = run_shared(store=store)
+    assert again.attrs["chunks_loaded"] == N_CHUNKS and again.attrs["chunks_computed"] == 0
+    assert again.attrs["compile_time_s"] == 0.0
+    xr.testing.assert_equal(again, reference)
+
+    opened = open_store(store)
+    xr.testing.assert_equal(opened, reference)
+    for name in ("speed", "rms", "curve"):
+        assert opened[name].attrs == reference[name].attrs
+    assert opened.attrs["fn"] == reference.attrs["fn"]
+    assert opened.attrs["chunks_loaded"] == N_CHUNKS
+
+
+@pytest.fixture
+def full_store(tmp_path):
+    store = tmp_path / "store"
+    run_shared(store=store)
+    return store
+
+
+@pytest.mark.parametrize(
+    "change, field",
+    [
+        ({"axes": {"speed": np.array([20.0, 35.0, 51.0]), "seed": np.arange(4)}}, "axes_sha256"),
+        ({"axes": {"speed": np.array([20.0, 35.0]), "seed": np.arange(4)}}, "axes.sizes"),
+        ({"axes": {"seed": np.arange(4), "speed": np.array([20.0, 35.0, 50.0])}}, "axes.names"),
+        ({"fn": sweep_cases.other_case}, "fn.qualname"),
+        ({"fingerprint": "damper c=3 kNs/m"}, "fingerprint"),
+        ({"chunk_size": 4}, "chunk_size"),
+    ],
+)
+def test_foreign_store_refused(full_store, reference, change, field):
+    kw = {"fn": sweep_cases.ride_case, "axes": sweep_cases.AXES, "chunk_size": 5, **change}
+    before = {p.name: p.read_bytes() for p in full_store.iterdir()}
+    with pytest.raises(ValueError, match=field.replace("(", r"\(")) as err:
+        sweep(kw.pop("fn"), kw.pop("axes"), store=full_store, progress=False, **kw)
+    assert "new store path" in str(err.value)
+    assert {p.name: p.read_bytes() for p in full_store.iterdir()} == before
+    xr.testing.assert_equal(open_store(full_store), reference)
+
+
+def test_truncated_chunk_is_recomputed(full_store, reference):
+    bad = full_store / "chunk_000001.npz"
+    data = bad.read_bytes()
+    bad.write_bytes(data[: len(data) // 2])
+    with pytest.raises(ValueError, match="chunks 1"):
+        with pytest.warns(RuntimeWarning, match="chunk_000001"):
+            open_store(full_store)
+    with pytest.warns(RuntimeWarning, match="recomputing"):
+        ds = run_shared(store=full_store)
+    assert ds.attrs["chunks_loaded"] == N_CHUNKS - 1 and ds.attrs["chunks_computed"] == 1
+    xr.testing.assert_equal(ds, reference)
+    assert bad.read_bytes() == data
+    xr.testing.assert_equal(open_store(full_store), reference)
+
+
+def test_open_store_names_missing_chunks(full_store, tmp_path):
+    (full_store / "chunk_000002.npz").unlink()
+    with pytest.raises(ValueError, match=r"incomplete.*chunks 2"):
+        open_store(full_store)
+    with pytest.raises(ValueError, match="not a sweep store"):
+        open_store(tmp_path / "nowhere")
+
+
+def test_store_refuses_unrelated_directory(tmp_path):
+    (tmp_path / "notes.txt").write_text("not a sweep")
+    with pytest.raises(ValueError, match="without meta.json"):
+        run_shared(store=tmp_path)
+
+
+def test_progress_bar_and_attrs(capsys):
+    ds = sweep(
+        lambda speed: {"y": 2.0 * speed},
+        {"speed": np.arange(10.0)},
+        chunk_size=4,
+        progress=True,
+        attrs={"design": {"mass_kg": np.float64(2.5e4)}, "seeds": np.arange(3), "note": "x"},
+    )
+    err = capsys.readouterr().err
+    assert "10/10" in err and "case/s" in err and "chunk 3/3" in err
+    assert ds.attrs["seeds"] == [0, 1, 2] and ds.attrs["note"] == "x"
+    assert ds.attrs["design"] == '{"mass_kg": 25000.0}'
+    sweep(lambda speed: {"y": speed}, {"speed": [1.0]}, progress=False)
+    assert capsys.readouterr().err == ""
+
+
+def good_fn(speed):
+    return {"y": speed}
+
+
+@pytest.mark.parametrize(
+    "fn, axes, kw, exc, match",
+    [
+        (good_fn, {}, {}, ValueError, "axes"),
+        (good_fn, [1.0, 2.0], {}, TypeError, "axes must be a dict"),
+        (good_fn, {"speed": []}, {}, ValueError, r"axes\['speed'\].*length 0"),
+        (good_fn, {"speed": np.ones((2, 2))}, {}, ValueError, r"axes\['speed'\] must be 1-D"),
+        (good_fn, {"speed": ["a", "b"]}, {}, TypeError, r"axes\['speed'\]"),
+        (good_fn, {"speed": [1.0, np.nan]}, {}, ValueError, r"axes\['speed'\] must be finite"),
+        (good_fn, {"speed": [1.0]}, {"chunk_size": 0}, ValueError, "chunk_size must be .* >= 1"),
+        (good_fn, {"speed": [1.0]}, {"chunk_size": 2.5}, TypeError, "chunk_size"),
+        ("not a function", {"speed": [1.0]}, {}, TypeError, "fn must be callable"),
+        (lambda speed: [speed], {"speed": [1.0]}, {}, TypeError, "fn must return a dict"),
+        (lambda speed: {}, {"speed": [1.0]}, {}, ValueError, "at least one output"),
+        (lambda speed: {"speed": speed}, {"speed": [1.0]}, {}, ValueError, "clashes with the axis"),
+        (good_fn, {"speed": [1.0]}, {"units": {"gap": "m"}}, ValueError, "units names"),
+        (good_fn, {"speed": [1.0]}, {"units": {"y": 3}}, TypeError, "units"),
+        (good_fn, {"speed": [1.0]}, {"attrs": {"p": object()}}, TypeError, r"attrs\['p'\]"),
+        (good_fn, {"speed": [1.0]}, {"attrs": {"n_cases": 3}}, ValueError, r"attrs\['n_cases'\]"),
+        (good_fn, {"speed": [1.0]}, {"fingerprint": 3}, TypeError, "fingerprint"),
+        (good_fn, {"speed": [1.0]}, {"on_chunk": 3}, TypeError, "on_chunk"),
+    ],
+)
+def test_bad_input_names_the_argument(fn, axes, kw, exc, match):
+    with pytest.raises(exc, match=match):
+        sweep(fn, axes, progress=False, **kw)
+
+
+def test_wrong_keyword_explains_the_call():
+    with pytest.raises(TypeError) as err:
+        sweep(lambda velocity: {"y": velocity}, {"speed": [1.0]}, progress=False)
+    assert any("fn(speed=...)" in note for note in getattr(err.value, "__notes__", []))
+
+
+def test_public_surface():
+    import maglev_jax
+
+    assert maglev_jax.sweep is sweep_module and "sweep" in maglev_jax.__all__
+    assert jnp.asarray(sweep(good_fn, {"speed": [3.0]}, progress=False)["y"].values).shape == (1,)
+
+
+def test_store_with_other_output_shapes_refused(full_store):
+    meta_path = full_store / "meta.json"
+    meta = json.loads(meta_path.read_text())
+    meta["outputs"][1]["shape"] = [6]  # as if fn's curve had had 6 points
+    meta_path.write_text(json.dumps(meta))
+    with pytest.warns(RuntimeWarning, match="unusable"):  # no chunk fits the stored shapes
+        with pytest.raises(ValueError, match="'outputs' differs"):
+            run_shared(store=full_store)
+
+
+def test_failed_trace_leaves_the_store_reusable(tmp_path, reference):
+    store = tmp_path / "store"
+    with pytest.raises(TypeError, match="fn must return a dict"):
+        sweep(lambda speed, seed: [speed], sweep_cases.AXES, store=store, progress=False)
+    assert not (store / "meta.json").exists()
+    xr.testing.assert_equal(run_shared(store=store), reference)
