@@ -8,7 +8,7 @@ JAX's global configuration.
 
 __version__ = "0.1.0"
 
-from . import guideway, lti, models, plotting, ride, sweep
+from . import guideway, lti, models, plotting, ride, simulate, sweep
 from .lti import StateSpace, freqresp
 
 __all__ = [
@@ -17,6 +17,7 @@ __all__ = [
     "models",
     "plotting",
     "ride",
+    "simulate",
     "sweep",
     "StateSpace",
     "freqresp",

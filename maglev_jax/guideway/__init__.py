@@ -1,5 +1,5 @@
 r"""Guideway irregularity models (spectra of guideway elevation / alignment errors)."""
 
-from . import spectra
+from . import profiles, spectra
 
-__all__ = ["spectra"]
+__all__ = ["profiles", "spectra"]
