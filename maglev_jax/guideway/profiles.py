@@ -161,51 +161,55 @@ def _locate(x0: Any, dx: Any, n: int, x: jax.Array) -> tuple[jax.Array, jax.Arra
 @functools.partial(jax.jit, static_argnames=("derivative",))
 def _hermite(y: jax.Array, x0: Any, dx: Any, x: jax.Array, derivative: bool) -> jax.Array:
     """The C¹ cubic Hermite interpolant of ``y`` (or its x-derivative) at ``x``."""
+    return _hermite_value_and_slope(y, x0, dx, x)[1 if derivative else 0]
+
+
+@functools.partial(jax.jit, static_argnames=("dx", "pad_length", "n_new"))
+def _moving_average(y: jax.Array, dx: float, pad_length: float, n_new: int) -> jax.Array:
+    r"""Samples of the moving average over ``pad_length`` on ``x0 + L_p/2 + j·dx``.
+
+    The window of sample j is ``[x0 + j·dx, x0 + j·dx + L_p]``: its lower end is grid node j and
+    its upper end lies the same fraction ``f`` into an interval for every j, so the exact integral
+    of the Hermite interpolant is a difference of the node-cumulative integral plus one partial
+    interval at the fixed ``f`` — static slices, no gathers (which XLA executes slowly when a
+    sweep vmaps over per-case profiles)."""
+    d = _tangents(y)
+    per_interval = dx * (0.5 * (y[:-1] + y[1:]) + (d[:-1] - d[1:]) / 12.0)
+    cumulative = jnp.concatenate([jnp.zeros((1,), per_interval.dtype), jnp.cumsum(per_interval)])
+    s = pad_length / dx
+    m = int(math.floor(s * (1 + _RANGE_RTOL)))
+    f = max(s - m, 0.0)
+    # one extra (unused when f = 0) node so the slices stay in range
+    yp = jnp.concatenate([y, y[-1:]])
+    dp = jnp.concatenate([d, d[-1:]])
+    ya, da = yp[m : m + n_new], dp[m : m + n_new]
+    yb, db = yp[m + 1 : m + 1 + n_new], dp[m + 1 : m + 1 + n_new]
+    f2, f3, f4 = f * f, f**3, f**4
+    partial = (
+        (0.5 * f4 - f3 + f) * ya
+        + (0.25 * f4 - 2.0 * f3 / 3.0 + 0.5 * f2) * da
+        + (-0.5 * f4 + f3) * yb
+        + (0.25 * f4 - f3 / 3.0) * db
+    )
+    upper = cumulative[m : m + n_new] + dx * partial
+    return (upper - cumulative[:n_new]) / pad_length
+
+
+def _hermite_value_and_slope(y: jax.Array, x0: Any, dx: Any, x: jax.Array):
+    """Value and x-derivative of the Hermite interpolant at ``x`` from one shared lookup."""
     d = _tangents(y)
     j, t = _locate(x0, dx, y.shape[0], x)
     y0, y1, d0, d1 = y[j], y[j + 1], d[j], d[j + 1]
     t2 = t * t
     t3 = t2 * t
-    if derivative:
-        return (
-            (6 * t2 - 6 * t) * (y0 - y1) + (3 * t2 - 4 * t + 1) * d0 + (3 * t2 - 2 * t) * d1
-        ) / dx
-    return (
+    value = (
         (2 * t3 - 3 * t2 + 1) * y0
         + (t3 - 2 * t2 + t) * d0
         + (-2 * t3 + 3 * t2) * y1
         + (t3 - t2) * d1
     )
-
-
-def _antiderivative(y: jax.Array, x0: Any, dx: Any, x: jax.Array) -> jax.Array:
-    r"""``∫_{x0}^{x}`` of the Hermite interpolant, exactly (a quartic per interval).
-
-    Per interval the integral is ``dx·[(y_j + y_{j+1})/2 + (d_j − d_{j+1})/12]``: the trapezoid
-    rule plus the Hermite end correction."""
-    d = _tangents(y)
-    per_interval = dx * (0.5 * (y[:-1] + y[1:]) + (d[:-1] - d[1:]) / 12.0)
-    cumulative = jnp.concatenate([jnp.zeros((1,), per_interval.dtype), jnp.cumsum(per_interval)])
-    j, t = _locate(x0, dx, y.shape[0], x)
-    t2 = t * t
-    t3 = t2 * t
-    t4 = t3 * t
-    partial_integral = (
-        (0.5 * t4 - t3 + t) * y[j]
-        + (0.25 * t4 - 2.0 * t3 / 3.0 + 0.5 * t2) * d[j]
-        + (-0.5 * t4 + t3) * y[j + 1]
-        + (0.25 * t4 - t3 / 3.0) * d[j + 1]
-    )
-    return cumulative[j] + dx * partial_integral
-
-
-@functools.partial(jax.jit, static_argnames=("n_new",))
-def _moving_average(y: jax.Array, x0: Any, dx: Any, pad_length: Any, n_new: int) -> jax.Array:
-    """Samples of the moving average over ``pad_length`` on ``x0 + L_p/2 + j·dx``."""
-    x_new = x0 + 0.5 * pad_length + dx * jnp.arange(n_new)
-    upper = _antiderivative(y, x0, dx, x_new + 0.5 * pad_length)
-    lower = _antiderivative(y, x0, dx, x_new - 0.5 * pad_length)
-    return (upper - lower) / pad_length
+    slope = ((6 * t2 - 6 * t) * (y0 - y1) + (3 * t2 - 4 * t + 1) * d0 + (3 * t2 - 2 * t) * d1) / dx
+    return value, slope
 
 
 @functools.partial(jax.jit, static_argnames=("n_steps",))
@@ -213,8 +217,8 @@ def _sample(
     y: jax.Array, x0: Any, dx: Any, x_start: Any, speed: Any, dt: Any, n_steps: int
 ) -> tuple[jax.Array, jax.Array]:
     x = x_start + speed * (dt * jnp.arange(n_steps))
-    value = _hermite(y, x0, dx, x, derivative=False)
-    return value, speed * _hermite(y, x0, dx, x, derivative=True)
+    value, slope = _hermite_value_and_slope(y, x0, dx, x)
+    return value, speed * slope
 
 
 # --------------------------------------------------------------------------------------------
@@ -397,7 +401,7 @@ class Profile(eqx.Module):
         x0_new = self.x0 + 0.5 * lp
 
         def average(y: jax.Array) -> jax.Array:
-            return _moving_average(y, self.x0, self.dx, lp, n_new)
+            return _moving_average(y, float(np.asarray(self.dx)), lp, n_new)
 
         return Profile(
             average(self.elevation),
