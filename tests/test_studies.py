@@ -58,3 +58,43 @@ def test_bench_freqresp_smoke(tmp_path):
     for key in ("speedup_vs_control", "designs_x_freqs_per_s", "compile_s"):
         assert saved[key] == s[key] and saved[key] >= 0
     assert s["max_rel_diff_vs_control"] < 1e-9
+
+
+def test_speed_roughness_sweep_smoke_and_resume(tmp_path):
+    from maglev_jax.sweep import open_store
+
+    study = load("speed_roughness_sweep")
+    argv = ["--smoke", "--out", str(tmp_path), "--no-progress"]
+    s = study.main(argv)
+    assert (tmp_path / "speed_roughness_sweep.png").stat().st_size > 30_000
+    saved = json.loads((tmp_path / "summary.json").read_text())
+    assert saved["cases"] == 32 and saved["chunks_loaded"] == 0
+    td = np.asarray(saved["time_domain"]["rms_acc"]["median"])
+    fd = np.asarray(saved["frequency_domain"]["rms_acc"])
+    assert td.shape == fd.shape == (8,) and np.all(td > 0) and np.all(fd > 0)
+    # the car body shakes more the faster it goes, in both domains
+    assert fd[-1] > 10 * fd[0] and td[-1] > 10 * td[0]
+    ds = open_store(saved["store"])
+    assert ds["rms_acc"].shape == (8, 4)
+    np.testing.assert_allclose(ds["rms_acc"].median("seed"), td, rtol=1e-12)
+    again = study.main(argv)  # everything comes back from the store
+    assert again["chunks_loaded"] == 2
+    assert again["time_domain"] == s["time_domain"]
+
+
+def test_bench_sweep_smoke(tmp_path):
+    s = load("bench_sweep").main(["--smoke", "--out", str(tmp_path), "--no-progress"])
+    saved = json.loads((tmp_path / "summary.json").read_text())
+    for key in (
+        "speedup_linear",
+        "speedup_nonlinear",
+        "trajectories_per_s_linear",
+        "trajectories_per_s_nonlinear",
+        "compile_s",
+        "accuracy_measure",
+        "device_count",
+    ):
+        assert key in saved
+    for kind in ("linear", "nonlinear"):
+        acc = s["accuracy"][kind]
+        assert 0 < acc["ours"] < 1e-3 and 0 < acc["baseline"] < 1e-3
