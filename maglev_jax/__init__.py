@@ -8,7 +8,7 @@ JAX's global configuration.
 
 __version__ = "0.1.0"
 
-from . import guideway, lti, models, plotting, ride, simulate, sweep
+from . import guideway, lti, models, plotting, ride, simulate, sweep, tune
 from .lti import StateSpace, freqresp
 
 __all__ = [
@@ -19,6 +19,7 @@ __all__ = [
     "ride",
     "simulate",
     "sweep",
+    "tune",
     "StateSpace",
     "freqresp",
     "enable_x64",
