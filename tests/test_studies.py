@@ -98,3 +98,30 @@ def test_bench_sweep_smoke(tmp_path):
     for kind in ("linear", "nonlinear"):
         acc = s["accuracy"][kind]
         assert 0 < acc["ours"] < 1e-3 and 0 < acc["baseline"] < 1e-3
+
+
+def check_tuning_headlines(s):
+    """Issue acceptance: within 1 % of the grid's best feasible loss (or better), at least 10x
+    fewer evaluations than the grid and fewer than Nelder-Mead, constraints holding."""
+    assert s["loss_tuned"] <= 1.01 * s["loss_grid_best"]
+    assert s["loss_tuned"] < s["loss_paper"]
+    assert 10 * s["evals_gradient"] <= s["evals_grid"]
+    assert s["evals_gradient"] < s["evals_nelder_mead"]
+    assert s["constraints_hold"]
+    assert all(g <= 1e-6 for g in s["constraints_tuned_mm"].values())
+
+
+def test_tune_secondary_suspension_smoke(tmp_path):
+    s = load("tune_secondary_suspension").main(
+        ["--smoke", "--td-sets", "0", "--out", str(tmp_path), "--no-progress"]
+    )
+    assert (tmp_path / "tune_secondary_suspension.png").stat().st_size > 50_000
+    check_tuning_headlines(s)
+    assert s["time_domain"] is None
+
+
+@pytest.mark.slow
+def test_tune_secondary_suspension_time_domain_smoke(tmp_path):
+    s = load("tune_secondary_suspension").main(["--smoke", "--out", str(tmp_path), "--no-progress"])
+    check_tuning_headlines(s)
+    assert all(s["time_domain"]["fd_optimum_within_3se"].values())

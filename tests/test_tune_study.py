@@ -1,0 +1,76 @@
+"""The tuning study's losses: autodiff against central differences at random points in bounds."""
+
+import importlib.util
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from maglev_jax.models import heave2dof
+
+STUDY = Path(__file__).resolve().parents[1] / "studies" / "tune_secondary_suspension.py"
+
+
+@pytest.fixture(scope="module")
+def study():
+    spec = importlib.util.spec_from_file_location("tune_secondary_suspension", STUDY)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def random_points(study, n=3, seed=0):
+    base = heave2dof.Params.ga_urban_maglev()
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(n):
+        x = {}
+        for name, (lo, hi) in study.free_bounds(base).items():
+            u = rng.uniform(0.05, 0.95)
+            x[name] = (
+                float(np.exp(np.log(lo) + u * np.log(hi / lo))) if lo > 0 else lo + u * (hi - lo)
+            )
+        out.append(x)
+    return base, out
+
+
+def check_gradient(fn, base, study, x, rtol):
+    """fn(params) -> 1-D array; compare jax.jacrev with central differences per free field."""
+
+    @jax.jit
+    def f(v):
+        return jnp.atleast_1d(fn(study.with_design(base, v[0], v[1], v[2])))
+
+    v = jnp.array([x["k2"], x["c2"], x["c1"]])
+    J = np.asarray(jax.jacrev(f)(v))
+    f0 = np.abs(np.asarray(f(v)))
+    for i in range(3):
+        h = 1e-4 * float(v[i])
+        e = jnp.zeros(3).at[i].set(h)
+        fd = (np.asarray(f(v + e)) - np.asarray(f(v - e))) / (2 * h)
+        # relative to the derivative, or, for entries nearly flat in this parameter, to the
+        # function's own scale per unit relative change of the parameter (its elasticity)
+        tol = rtol * (np.abs(fd) + f0 / abs(float(v[i])))
+        assert np.all(np.abs(J[:, i] - fd) <= tol), (
+            f"d/d{['k2', 'c2', 'c1'][i]} at {x}: autodiff {J[:, i]} vs central differences {fd}"
+        )
+        assert np.any(np.abs(fd) > 10 * tol), "the check must not be vacuous"
+
+
+def test_frequency_domain_loss_and_constraints_gradients(study):
+    base, points = random_points(study)
+    for x in points:
+        check_gradient(study.fd_loss, base, study, x, rtol=1e-5)
+        check_gradient(study.fd_constraints, base, study, x, rtol=1e-5)
+        check_gradient(study.penalised, base, study, x, rtol=1e-5)
+
+
+def test_time_domain_loss_and_constraints_gradients(study):
+    make = study.td_problem(2, t_end=3.0, dt=2e-3, t_settle=1.0, dx=0.1)
+    loss, constraints = make(jax.random.split(jax.random.key(7), 2))
+    base, points = random_points(study, seed=1)
+    for x in points:
+        check_gradient(loss, base, study, x, rtol=1e-5)
+        check_gradient(constraints, base, study, x, rtol=1e-5)
