@@ -119,6 +119,19 @@ def run(n_freq: int):
     )
 
 
+def by_case(values):
+    """``{load: {pad option: {roughness: value}}}`` from an array shaped (load, pad, roughness)."""
+    return {
+        load: {
+            ("pad_averaged" if k else "no_pad"): {
+                m: float(values[i, k, j]) for j, m in enumerate(ROUGHNESS)
+            }
+            for k in (0, 1)
+        }
+        for i, load in enumerate(LOADS)
+    }
+
+
 def summarise(r):
     bands, brms = r["bands"], r["brms"]
     half = LOADS.index("half")
@@ -175,37 +188,13 @@ def summarise(r):
         "iso_1h_margin": min(margin_1h.values()),
         "iso_1h_margin_by_roughness": margin_1h,
         "iso_1h_margin_without_pad_averaging": margin_1h_no_pad,
-        "sperling_wz": {
-            load: {
-                ("pad_averaged" if k else "no_pad"): {
-                    m: float(r["wz"][i, k, j]) for j, m in enumerate(ROUGHNESS)
-                }
-                for k in (0, 1)
-            }
-            for i, load in enumerate(LOADS)
-        },
-        "wk_rms_m_s2": {
-            load: {
-                ("pad_averaged" if k else "no_pad"): {
-                    m: float(r["a_wk"][i, k, j]) for j, m in enumerate(ROUGHNESS)
-                }
-                for k in (0, 1)
-            }
-            for i, load in enumerate(LOADS)
-        },
+        "sperling_wz": by_case(r["wz"]),
+        "wk_rms_m_s2": by_case(r["a_wk"]),
         # the paper's comparison is of the 1–80 Hz band charts against ISO 2631 (1978)
         "full_smoother_than_empty": bool(
             np.all(brms[LOADS.index("full")] < brms[LOADS.index("empty")])
         ),
-        "total_1_80hz_rms_m_s2": {
-            load: {
-                ("pad_averaged" if k else "no_pad"): {
-                    m: float(r["total"][i, k, j]) for j, m in enumerate(ROUGHNESS)
-                }
-                for k in (0, 1)
-            }
-            for i, load in enumerate(LOADS)
-        },
+        "total_1_80hz_rms_m_s2": by_case(r["total"]),
         "bands": {
             "nominal_hz": list(bands.nominal_hz),
             "center_hz": bands.center_hz.tolist(),

@@ -151,6 +151,20 @@ def weighting_magnitude(f_hz: Any, name: str, *, variant: str | None = None) -> 
     return jnp.abs(weighting(f_hz, name, variant=variant))
 
 
+def check_psd_grid_hz(f_hz: Any, acc_psd_hz: Any) -> tuple[jnp.ndarray, jnp.ndarray]:
+    """Validate a per-Hz PSD on a 1-D strictly ascending grid; returns both as arrays."""
+    f = jnp.asarray(f_hz)
+    g = jnp.asarray(acc_psd_hz)
+    if f.ndim != 1 or g.ndim < 1 or g.shape[-1] != f.shape[0]:
+        raise ValueError(
+            "acc_psd_hz must be shaped (..., n_f) with n_f = len(f_hz) and f_hz 1-D; got f_hz "
+            f"shape {f.shape}, acc_psd_hz shape {g.shape}"
+        )
+    if is_concrete(f) and np.any(np.diff(np.asarray(f, dtype=float)) <= 0):
+        raise ValueError("f_hz must be strictly ascending (Hz)")
+    return f, g
+
+
 def weighted_rms(
     f_hz: Any, acc_psd_hz: Any, name: str, *, variant: str | None = None
 ) -> jnp.ndarray:
@@ -166,15 +180,7 @@ def weighted_rms(
     Returns:
         :math:`a_w` in m/s², shaped ``(...,)``.
     """
-    f = jnp.asarray(f_hz)
-    g = jnp.asarray(acc_psd_hz)
-    if f.ndim != 1 or g.ndim < 1 or g.shape[-1] != f.shape[0]:
-        raise ValueError(
-            "acc_psd_hz must be shaped (..., n_f) with n_f = len(f_hz) and f_hz 1-D; got f_hz "
-            f"shape {f.shape}, acc_psd_hz shape {g.shape}"
-        )
-    if is_concrete(f) and np.any(np.diff(np.asarray(f, dtype=float)) <= 0):
-        raise ValueError("f_hz must be strictly ascending (Hz)")
+    f, g = check_psd_grid_hz(f_hz, acc_psd_hz)
     w = weighting(f, name, variant=variant)
     w2 = jnp.real(w) ** 2 + jnp.imag(w) ** 2
     return jnp.sqrt(jnp.trapezoid(w2 * g, f, axis=-1))

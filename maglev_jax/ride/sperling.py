@@ -21,6 +21,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._checks import check_choice, check_positive, is_concrete
+from .iso2631 import check_psd_grid_hz
 
 __all__ = ["RATING_SCALE", "weighting", "wz", "rating_label"]
 
@@ -73,15 +74,7 @@ def wz(f_hz: Any, acc_psd_hz: Any, axis: str = "vertical") -> jnp.ndarray:
     Returns:
         :math:`W_z` (dimensionless), shaped ``(...,)``.
     """
-    f = jnp.asarray(f_hz)
-    g = jnp.asarray(acc_psd_hz)
-    if f.ndim != 1 or g.ndim < 1 or g.shape[-1] != f.shape[0]:
-        raise ValueError(
-            "acc_psd_hz must be shaped (..., n_f) with n_f = len(f_hz) and f_hz 1-D; got f_hz "
-            f"shape {f.shape}, acc_psd_hz shape {g.shape}"
-        )
-    if is_concrete(f) and np.any(np.diff(np.asarray(f, dtype=float)) <= 0):
-        raise ValueError("f_hz must be strictly ascending (Hz)")
+    f, g = check_psd_grid_hz(f_hz, acc_psd_hz)
     b = weighting(f, axis)
     return (2.0e4 * jnp.trapezoid(b**2 * g, f, axis=-1)) ** 0.15
 
