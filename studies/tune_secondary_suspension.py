@@ -92,12 +92,13 @@ def penalised(params, rho=1e3):
     return fd_loss(params) + rho * jnp.sum(jnp.maximum(fd_constraints(params), 0.0) ** 2)
 
 
-def grid_search(base, n2, n_c2, n_c1):
-    """Best feasible design on a grid (f2 log-spaced, c2 log-spaced, c1 linear), one call."""
+def grid_search(base, n2, n_c2, n_c1, c1_fixed=0.0):
+    """Best feasible design on a grid (f2 log-spaced, c2 log-spaced, c1 linear; c1 = c1_fixed
+    when n_c1 = 1), one compiled call."""
     m2 = float(base.m2)
     k2s = m2 * (2 * np.pi * np.geomspace(*F2_BOUNDS_HZ, n2)) ** 2
     c2s = np.geomspace(*C2_BOUNDS, n_c2)
-    c1s = np.linspace(*C1_BOUNDS, n_c1) if n_c1 > 1 else np.array([0.0])
+    c1s = np.linspace(*C1_BOUNDS, n_c1) if n_c1 > 1 else np.array([float(c1_fixed)])
     K, C, C1 = np.meshgrid(k2s, c2s, c1s, indexing="ij")
 
     # lax.map, not vmap: each design's freqresp then keeps its cheap modal path (a vmapped
@@ -338,7 +339,9 @@ def main(argv=None):
         "time_domain": time_domain,
     }
     (args.out / "summary.json").write_text(json.dumps(summary, indent=2))
-    plot(base, res, grid2, nm, td, summary, args.out / "tune_secondary_suspension.png")
+    # the landscape is drawn at the tuned c1 (a picture only: not counted in evals_grid)
+    slice_at_tuned = grid_search(base, args.grid, args.grid, 1, c1_fixed=tuned["c1"])
+    plot(base, res, slice_at_tuned, nm, td, summary, args.out / "tune_secondary_suspension.png")
 
     print("GA heave model: Wk RMS car-body acceleration averaged over 10/20/30/45 m/s, German high")
     print(f"  paper design     {loss_paper:.5f} m/s²  (max constraint {g_paper.max():+.2f} mm)")
@@ -378,8 +381,20 @@ def plot(base, res, grid2, nm, td, s, path):
     fig, axes = plt.subplots(1, 2, figsize=(14, 5.5))
     ax = axes[0]
     L = grid2["L"][:, :, 0].T  # (c2, k2)
-    cs = ax.contourf(f2, grid2["c2s"], L, levels=30, cmap="viridis")
-    fig.colorbar(cs, ax=ax, label="speed-averaged Wk RMS car-body acceleration [m/s²] (c1 = 0)")
+    from matplotlib.colors import LogNorm
+
+    c1_slice = float(grid2["c1s"][0])
+    cs = ax.contourf(
+        f2,
+        grid2["c2s"],
+        L,
+        levels=np.geomspace(L.min(), L.max(), 30),
+        norm=LogNorm(),
+        cmap="viridis",
+    )
+    fig.colorbar(
+        cs, ax=ax, label="speed-averaged Wk RMS car-body acceleration [m/s²]", format="%.3f"
+    )
     G = grid2["G"][:, :, 0, :]
     stroke = G[..., : len(SPEEDS)].max(axis=-1).T
     gap = G[..., len(SPEEDS) :].max(axis=-1).T
@@ -424,7 +439,7 @@ def plot(base, res, grid2, nm, td, s, path):
     ax.set_yscale("log")
     ax.set_xlabel("secondary undamped frequency √(k2/m2)/2π [Hz]")
     ax.set_ylabel("secondary damping c2 [N·s/m]")
-    ax.set_title("Loss landscape at c1 = 0, constraints, optimiser path")
+    ax.set_title(f"Loss landscape at the tuned c1 = {c1_slice:.3g} N·s/m, constraints, path")
     ax.legend(fontsize=7, loc="upper right")
     ax = axes[1]
     ax.semilogy(res.loss_history, "r.-", label="gradient: loss per iteration")
