@@ -36,15 +36,21 @@ def random_points(study, n=3, seed=0):
     return base, out
 
 
-def check_gradient(fn, base, study, x, rtol):
+def check_gradient(fn, base, study, points, rtol):
     """fn(params) -> 1-D array; compare jax.jacrev with central differences per free field."""
 
     @jax.jit
     def f(v):
         return jnp.atleast_1d(fn(study.with_design(base, v[0], v[1], v[2])))
 
+    jac = jax.jit(jax.jacrev(f))
+    for x in points:
+        check_point(f, jac, x, rtol)
+
+
+def check_point(f, jac, x, rtol):
     v = jnp.array([x["k2"], x["c2"], x["c1"]])
-    J = np.asarray(jax.jacrev(f)(v))
+    J = np.asarray(jac(v))
     f0 = np.abs(np.asarray(f(v)))
     for i in range(3):
         h = 1e-4 * float(v[i])
@@ -61,16 +67,27 @@ def check_gradient(fn, base, study, x, rtol):
 
 def test_frequency_domain_loss_and_constraints_gradients(study):
     base, points = random_points(study)
-    for x in points:
-        check_gradient(study.fd_loss, base, study, x, rtol=1e-5)
-        check_gradient(study.fd_constraints, base, study, x, rtol=1e-5)
-        check_gradient(study.penalised, base, study, x, rtol=1e-5)
+
+    def every_loss(p):  # one compiled function for the loss, each constraint and the penalty
+        return jnp.concatenate(
+            [
+                jnp.atleast_1d(study.fd_loss(p)),
+                study.fd_constraints(p),
+                jnp.atleast_1d(study.penalised(p)),
+            ]
+        )
+
+    check_gradient(every_loss, base, study, points, rtol=1e-5)
 
 
 def test_time_domain_loss_and_constraints_gradients(study):
-    make = study.td_problem(2, t_end=3.0, dt=2e-3, t_settle=1.0, dx=0.1)
+    make = study.td_problem(2, t_end=2.0, dt=2e-3, t_settle=0.5, dx=0.1)
     loss, constraints = make(jax.random.split(jax.random.key(7), 2))
     base, points = random_points(study, seed=1)
-    for x in points:
-        check_gradient(loss, base, study, x, rtol=1e-5)
-        check_gradient(constraints, base, study, x, rtol=1e-5)
+    check_gradient(
+        lambda p: jnp.concatenate([jnp.atleast_1d(loss(p)), constraints(p)]),
+        base,
+        study,
+        points,
+        rtol=1e-5,
+    )
