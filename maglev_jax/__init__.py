@@ -8,11 +8,12 @@ JAX's global configuration.
 
 __version__ = "0.1.0"
 
-from . import guideway, lti, models, plotting, ride, simulate, sweep, tune
+from . import guideway, losses, lti, models, plotting, ride, simulate, sweep, tune
 from .lti import StateSpace, freqresp
 
 __all__ = [
     "guideway",
+    "losses",
     "lti",
     "models",
     "plotting",
