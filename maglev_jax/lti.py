@@ -39,6 +39,11 @@ __all__ = [
     "MODAL_COND_LIMIT",
 ]
 
+#: Scaling-and-squaring bound of the matrix exponential. JAX's default (16) returns NaN once
+#: ‖A·dt‖ exceeds about 2^16·5 — a stiff pneumatic actuator (‖A‖ ~ 1e8 1/s) at dt = 10 ms does —
+#: so allow up to 2^64.
+_MAX_SQUARINGS = 64
+
 #: Eigenvector-matrix condition number above which :func:`freqresp` leaves the modal fast path for
 #: the solve path. The modal path's relative error grows like ``eps * cond(V)``: 1e6 keeps it
 #: below ~1e-10 in float64.
@@ -356,7 +361,7 @@ def discretize(sys: StateSpace, dt, method: Literal["zoh", "foh"] = "zoh") -> Di
     dt = jnp.asarray(dt, A.dtype)
     if method == "zoh":
         M = jnp.zeros((n + m, n + m), A.dtype).at[:n, :n].set(A * dt).at[:n, n:].set(B * dt)
-        E = jax.scipy.linalg.expm(M)
+        E = jax.scipy.linalg.expm(M, max_squarings=_MAX_SQUARINGS)
         Ad, Bd = E[:n, :n], E[:n, n:]
         G2 = jnp.zeros((n, m), A.dtype)
         Cd, Dd = C, D
@@ -364,7 +369,7 @@ def discretize(sys: StateSpace, dt, method: Literal["zoh", "foh"] = "zoh") -> Di
         M = jnp.zeros((n + 2 * m, n + 2 * m), A.dtype)
         M = M.at[:n, :n].set(A * dt).at[:n, n : n + m].set(B * dt)
         M = M.at[n : n + m, n + m :].set(jnp.eye(m, dtype=A.dtype))
-        E = jax.scipy.linalg.expm(M)
+        E = jax.scipy.linalg.expm(M, max_squarings=_MAX_SQUARINGS)
         Phi, G1, G2 = E[:n, :n], E[:n, n : n + m], E[:n, n + m :]
         Ad = Phi
         Bd = G1 - G2 + Phi @ G2

@@ -202,3 +202,16 @@ def test_freqresp_jit_and_vmap_over_designs_equals_loop():
     H = jax.jit(lti.freqresp)(batch, OMEGA)
     for i, s in enumerate(systems):
         np.testing.assert_allclose(H[i], lti.freqresp(s, OMEGA, method="solve"), rtol=1e-10)
+
+
+def test_discretize_stiff_system_is_finite_and_matches_scipy():
+    # |A dt| ~ 1e6: beyond JAX's default scaling-and-squaring bound, which would give NaN
+    A = np.array([[-9e7, 1.0], [0.0, -1.0]])
+    sys = lti.StateSpace(A, np.array([[1.0], [1.0]]), np.eye(2))
+    mats = tuple(np.asarray(M) for M in (sys.A, sys.B, sys.C, sys.D))
+    for method in ("zoh", "foh"):
+        Ad, Bd, *_ = scipy.signal.cont2discrete(mats, 0.01, method=method)
+        d = lti.discretize(sys, 0.01, method)
+        assert np.all(np.isfinite(d.Ad)) and np.all(np.isfinite(d.Bd))
+        np.testing.assert_allclose(d.Ad, Ad, rtol=1e-9, atol=1e-15)
+        np.testing.assert_allclose(d.Bd, Bd, rtol=1e-9, atol=1e-15)
