@@ -1,0 +1,285 @@
+r"""Two-dof repulsive maglev suspension with an LQR-controlled pneumatic actuator (Nagai, Moran &
+Tanaka 1990, eqs. 1–7, Tables 1–2; PAPERS.md §2).
+
+A truck of mass m1 rides on the linearised magnetic primary k1 (damping c1, 0 by default) over the
+guideway elevation x0; the car body m2 rides on the passive secondary k2, c2 in parallel with a
+pneumatic actuator of piston area A0 whose chamber pressure variation P pushes the car body up
+with A0·P (reaction −A0·P on the truck). Displacements upward from static equilibrium:
+
+.. math::
+
+    m_2 \ddot x_2 &= -k_2 Δx_2 - c_2 (\dot x_2 - \dot x_1) + A_0 P\\
+    m_1 \ddot x_1 &= -k_1 Δx_1 - c_1 (\dot x_1 - \dot x_0)
+                     + k_2 Δx_2 + c_2 (\dot x_2 - \dot x_1) - A_0 P\\
+    C_s \dot P &= (u - P)/R_p - A_0 (\dot x_2 - \dot x_1)
+
+(the last is PAPERS.md's reading of eq. 3: valve command u [Pa] through the valve resistance Rp,
+chamber capacity Cs, volume change by the piston). Its cut-off is 1/(2π Rp Cs).
+
+State layout (eq. 4) ``STATES`` = (Δx1 = x1 − x0, Δx2 = x2 − x1, ẋ1, ẋ2, P)
+[m, m, m/s, m/s, Pa].
+
+Inputs ``INPUTS`` = ("u", "guideway_velocity"): the valve command u [Pa] and the guideway
+velocity ẋ0 [m/s]. The guideway enters only through Δẋ1 = ẋ1 − ẋ0 (and c1), so its natural
+excitation input is the velocity ẋ0, not x0. For the guideway displacement PSD of eq. 7,
+Φ(ω) = A·v/ω², the velocity PSD is ω²Φ = A·v: white (:func:`guideway_velocity_psd`).
+
+Outputs ``OUTPUTS``: ``carbody_acc`` ẍ2 [m/s²], ``carbody_disp_rel`` Δx2 [m] (secondary stroke),
+``gap`` Δx1 [m] (levitation-gap variation), ``truck_acc`` ẍ1 [m/s²], ``actuator_force`` A0·P [N],
+``truck_vel`` ẋ1 [m/s], ``carbody_vel`` ẋ2 [m/s], ``pressure`` P [Pa].
+"""
+
+from __future__ import annotations
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+
+from .. import lti
+from .._checks import check_finite, check_positive, is_concrete
+from ..control.lqr import lqr
+
+__all__ = [
+    "Params",
+    "STATES",
+    "INPUTS",
+    "OUTPUTS",
+    "mass_ratio",
+    "natural_frequencies_hz",
+    "actuator_cutoff_hz",
+    "guideway_velocity_psd",
+    "state_space",
+    "passive",
+    "performance_weights",
+    "closed_loop",
+    "lqr_gain",
+]
+
+STATES = ("gap", "carbody_disp_rel", "truck_vel", "carbody_vel", "pressure")
+INPUTS = ("u", "guideway_velocity")
+OUTPUTS = (
+    "carbody_acc",
+    "carbody_disp_rel",
+    "gap",
+    "truck_acc",
+    "actuator_force",
+    "truck_vel",
+    "carbody_vel",
+    "pressure",
+)
+
+
+def _as_float(x):
+    return jnp.asarray(x, dtype=jnp.result_type(float))
+
+
+class Params(eqx.Module):
+    r"""Parameters of the active two-dof suspension. Every field is a float array.
+
+    Concrete values are validated (m1, m2, k1, k2, A0, Cs, Rp > 0; c1, c2 ≥ 0; all finite:
+    ``ValueError`` naming the field); traced values (inside ``jit``/``grad``/``vmap``) are not.
+    """
+
+    m1: jax.Array = eqx.field(converter=_as_float)
+    """Truck (primary, magnet-carrying) mass [kg]."""
+    m2: jax.Array = eqx.field(converter=_as_float)
+    """Car-body mass [kg]."""
+    k1: jax.Array = eqx.field(converter=_as_float)
+    """Equivalent (linearised) magnetic primary stiffness [N/m]."""
+    c1: jax.Array = eqx.field(converter=_as_float)
+    """Primary damping [N·s/m] (0 in the paper)."""
+    k2: jax.Array = eqx.field(converter=_as_float)
+    """Passive secondary stiffness [N/m]."""
+    c2: jax.Array = eqx.field(converter=_as_float)
+    """Passive secondary damping [N·s/m]."""
+    A0: jax.Array = eqx.field(converter=_as_float)
+    """Actuator piston cross-section [m²]."""
+    Cs: jax.Array = eqx.field(converter=_as_float)
+    """Equivalent pneumatic capacity of the chamber [m³/Pa]."""
+    Rp: jax.Array = eqx.field(converter=_as_float)
+    """Valve (flow) resistance [Pa·s/m³]."""
+
+    def __check_init__(self):
+        for name in ("m1", "m2", "k1", "k2", "A0", "Cs", "Rp"):
+            check_positive(name, getattr(self, name))
+        for name in ("c1", "c2"):
+            check_positive(name, getattr(self, name), allow_zero=True)
+
+    @classmethod
+    def nagai_lab(cls, **overrides) -> Params:
+        """The small laboratory model (Nagai Table 1); keyword overrides replace fields."""
+        values = dict(
+            m1=7.23,
+            m2=18.2,
+            k1=4.85e3,
+            c1=0.0,
+            k2=1.57e3,
+            c2=43.0,
+            A0=2.64e-4,
+            Cs=1.2e-10,
+            Rp=1.80e9,
+        )
+        return cls(**{**values, **overrides})
+
+    @classmethod
+    def mlu001(cls, **overrides) -> Params:
+        """The full-size JNR MLU001 model (Nagai Table 2); keyword overrides replace fields."""
+        values = dict(
+            m1=6000.0, m2=4000.0, k1=1.00e6, c1=0.0, k2=3.55e5, c2=4.70e4, A0=1.13e-2, Cs=1.25e-10,
+            Rp=5.01e8,
+        )  # fmt: skip
+        return cls(**{**values, **overrides})
+
+
+def mass_ratio(params: Params) -> jax.Array:
+    """Car-body to truck mass ratio m2/m1 [-]."""
+    return params.m2 / params.m1
+
+
+def natural_frequencies_hz(params: Params) -> tuple[jax.Array, jax.Array]:
+    """Uncoupled undamped natural frequencies [Hz]: (secondary √(k2/m2)/2π, primary √(k1/m1)/2π)."""
+    p = params
+    return jnp.sqrt(p.k2 / p.m2) / (2 * jnp.pi), jnp.sqrt(p.k1 / p.m1) / (2 * jnp.pi)
+
+
+def actuator_cutoff_hz(params: Params) -> jax.Array:
+    """Actuator cut-off frequency 1/(2π Rp Cs) [Hz]."""
+    return 1.0 / (2 * jnp.pi * params.Rp * params.Cs)
+
+
+def guideway_velocity_psd(A, speed) -> jax.Array:
+    r"""Constant one-sided PSD of the guideway velocity ẋ0 for Nagai eq. 7 [(m/s)²/(rad/s)].
+
+    Convention: Φ_disp(ω) = A·v/ω² is taken as the one-sided (ω ≥ 0) displacement PSD per rad/s
+    [m²/(rad/s)]; then Φ_vel(ω) = ω² Φ_disp(ω) = A·v, white. ``A`` [m] is the roughness
+    parameter (1.5e-6 m in the paper), ``speed`` v [m/s] the vehicle speed.
+    """
+    check_positive("A", A, allow_zero=True, unit="m")
+    check_positive("speed", speed, allow_zero=True, unit="m/s")
+    return _as_float(A) * _as_float(speed)
+
+
+def _matrices(p: Params):
+    m1, m2, k1, c1, k2, c2, A0, Cs, Rp = (
+        p.m1, p.m2, p.k1, p.c1, p.k2, p.c2, p.A0, p.Cs, p.Rp
+    )  # fmt: skip
+    z = jnp.zeros_like(m1)
+    one = jnp.ones_like(m1)
+    # rows over the states (Δx1, Δx2, ẋ1, ẋ2, P) and over the inputs (u, ẋ0)
+    acc1 = jnp.stack([-k1 / m1, k2 / m1, -(c1 + c2) / m1, c2 / m1, -A0 / m1])
+    acc2 = jnp.stack([z, -k2 / m2, c2 / m2, -c2 / m2, A0 / m2])
+    acc1_u = jnp.stack([z, c1 / m1])
+    acc2_u = jnp.stack([z, z])
+    A = jnp.stack(
+        [
+            jnp.stack([z, z, one, z, z]),
+            jnp.stack([z, z, -one, one, z]),
+            acc1,
+            acc2,
+            jnp.stack([z, z, A0 / Cs, -A0 / Cs, -1 / (Rp * Cs)]),
+        ]
+    )
+    B = jnp.stack(
+        [
+            jnp.stack([z, -one]),
+            jnp.stack([z, z]),
+            acc1_u,
+            acc2_u,
+            jnp.stack([1 / (Rp * Cs), z]),
+        ]
+    )
+    e = jnp.eye(5, dtype=A.dtype)
+    C = jnp.stack([acc2, e[1], e[0], acc1, A0 * e[4], e[2], e[3], e[4]])
+    zu = jnp.stack([z, z])
+    D = jnp.stack([acc2_u, zu, zu, acc1_u, zu, zu, zu, zu])
+    return A, B, C, D
+
+
+def state_space(params: Params) -> lti.StateSpace:
+    """The open-loop model, inputs ("u", "guideway_velocity") (module docstring)."""
+    A, B, C, D = _matrices(params)
+    return lti.StateSpace(A, B, C, D, inputs=INPUTS, outputs=OUTPUTS, states=STATES)
+
+
+def passive(params: Params) -> lti.StateSpace:
+    r"""The paper's passive reference: actuator connected but uncommanded (u = 0 held).
+
+    The chamber still acts through Cs and Rp: with u = 0 the actuator force is
+    −A0²Rp·s/(1 + Rp Cs s)·Δx2, a Maxwell element (spring A0²/Cs in series with a damper A0²Rp)
+    in parallel with k2, c2. Input ("guideway_velocity",), outputs ``OUTPUTS``.
+    """
+    return state_space(params).select(inputs="guideway_velocity")
+
+
+def performance_weights(params: Params, H, mu=1.0):
+    r"""LQR weights ``(Q, R, N)`` of our reconstruction of Nagai eq. 6 (missing from the text).
+
+    .. math::
+
+        J = \int_0^\infty \left[ H (E_1 + μ E_2) + u^2 \right] dt, \qquad
+        E_1 = \tfrac12 k_1 Δx_1^2 + \tfrac12 m_1 \dot x_1^2, \quad
+        E_2 = \tfrac12 k_2 Δx_2^2 + \tfrac12 m_2 \dot x_2^2,
+
+    the dynamical (potential plus kinetic, absolute velocities) energies of the primary and
+    secondary suspensions [J], weighted by μ ≥ 0 [-] against each other and by H > 0 [Pa²/J]
+    against the valve command u [Pa]. So Q = H·diag(k1/2, μk2/2, m1/2, μm2/2, 0), R = [[1]],
+    N = 0. With u in Pa, J is in Pa²·s and H of order 1e12–1e14 (the paper's range) trades
+    millijoules of vibration energy against kilopascals of command, which is the scale where the
+    feedback changes the response without saturating the LQR.
+    """
+    check_positive("H", H)
+    check_positive("mu", mu, allow_zero=True)
+    p = params
+    H, mu = _as_float(H), _as_float(mu)
+    q = jnp.stack([p.k1, mu * p.k2, p.m1, mu * p.m2, jnp.zeros_like(p.m1)]) / 2
+    Q = H * jnp.diag(q)
+    R = jnp.ones((1, 1), dtype=Q.dtype)
+    N = jnp.zeros((5, 1), dtype=Q.dtype)
+    return Q, R, N
+
+
+def lqr_gain(params: Params, H, mu=1.0) -> jax.Array:
+    """The optimal state-feedback gain K (1, 5) for u = −K x under :func:`performance_weights`.
+
+    Solved with :func:`maglev_jax.control.lqr.lqr` in scaled coordinates (the pressure state
+    replaced by the equivalent piston displacement P·Cs/A0 [m]; the A entries A0/Cs ~ 1e8 and
+    A0/m ~ 1e-6 otherwise defeat the sign-function Riccati solver for MLU001) and mapped back, so
+    K is the gain on the module's state ``STATES`` (same K as ``control.lqr`` on the raw matrices).
+    """
+    Q, R, N = performance_weights(params, H, mu)
+    sys = state_space(params)
+    A, Bu = sys.A, sys.B[:, :1]
+    t = jnp.stack([jnp.ones_like(params.A0)] * 4 + [params.A0 / params.Cs])  # x = diag(t) x̃
+    At = A * t[None, :] / t[:, None]
+    Bt = Bu / t[:, None]
+    Qt = Q * t[None, :] * t[:, None]
+    Kt, _, _ = lqr(At, Bt, Qt, R, N * t[:, None])
+    return Kt / t[None, :]
+
+
+def closed_loop(params: Params, K) -> lti.StateSpace:
+    """The closed loop with u = −K x substituted; ``K`` shaped (1, 5) or (5,).
+
+    Input ("guideway_velocity",), outputs ``OUTPUTS``.
+    """
+    K = jnp.asarray(K)
+    if K.shape == (5,):
+        K = K[None, :]
+    if K.shape != (1, 5):
+        raise ValueError(
+            f"K must have shape (1, 5) or (5,) (one input, five states); got {K.shape}"
+        )
+    if is_concrete(K):
+        check_finite("K", K)
+    sys = state_space(params)
+    Bu, Bg = sys.B[:, :1], sys.B[:, 1:]
+    Du, Dg = sys.D[:, :1], sys.D[:, 1:]
+    return lti.StateSpace(
+        sys.A - Bu @ K,
+        Bg,
+        sys.C - Du @ K,
+        Dg,
+        inputs=("guideway_velocity",),
+        outputs=OUTPUTS,
+        states=STATES,
+    )
