@@ -201,3 +201,30 @@ def test_mass_spring_scalar_inputs():
     K, S, E = lqr(A, b, np.diag([10.0, 1.0]), 0.1)
     K_c, S_c, _ = control.lqr(A, b[:, None], np.diag([10.0, 1.0]), 0.1)
     assert _rel(K, K_c) < 1e-10 and _rel(S, S_c) < 1e-10
+
+
+def test_badly_scaled_system_is_balanced_internally():
+    # Nagai's MLU001 in raw SI units: A spans ~1e-6 (A0/m) to ~1e8 (A0/Cs); without balancing
+    # the sign-function iteration reports "not stabilising"
+    from maglev_jax.models import active_heave
+
+    p = active_heave.Params.mlu001()
+    sys = active_heave.state_space(p)
+    A, Bu = np.asarray(sys.A), np.asarray(sys.B[:, :1])
+    for H in (1e12, 1e14):
+        Q, R, _ = (np.asarray(M) for M in active_heave.performance_weights(p, H))
+        K, S, E = lqr(A, Bu, Q, R)
+        K_ref, S_ref, _ = control.lqr(A, Bu, Q, R)
+        np.testing.assert_allclose(K, K_ref, rtol=1e-7)
+        np.testing.assert_allclose(S, S_ref, rtol=1e-6, atol=1e-9 * np.max(np.abs(S_ref)))
+        assert np.all(np.real(E) < 0)
+    # a random system made badly scaled by a similarity transform gives the same gain
+    rng = np.random.default_rng(3)
+    A0 = rng.normal(size=(4, 4)) - 2 * np.eye(4)
+    B0 = rng.normal(size=(4, 1))
+    d = np.array([1e-5, 1.0, 1e4, 1e7])
+    A1, B1 = A0 * d[None, :] / d[:, None], B0 / d[:, None]
+    Q1 = np.diag(d**2)  # x = D x~: the same cost in the new coordinates
+    K0, *_ = lqr(A0, B0, np.eye(4), np.eye(1))
+    K1, *_ = lqr(A1, B1, Q1, np.eye(1))
+    np.testing.assert_allclose(K1 / d[None, :], K0, rtol=1e-8)
