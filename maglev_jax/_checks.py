@@ -16,6 +16,12 @@ import jax
 import numpy as np
 
 
+def as_float(x: Any) -> jax.Array:
+    """``x`` as a JAX array of the default float dtype: the converter of parameter fields
+    (``eqx.field(converter=as_float)``), so integers and Python floats become float leaves."""
+    return jax.numpy.asarray(x, dtype=jax.numpy.result_type(float))
+
+
 def is_concrete(x: Any) -> bool:
     """True when no leaf of ``x`` is a JAX tracer (so its values can be inspected)."""
     return not any(isinstance(leaf, jax.core.Tracer) for leaf in jax.tree_util.tree_leaves(x))

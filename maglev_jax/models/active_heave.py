@@ -36,7 +36,7 @@ import jax
 import jax.numpy as jnp
 
 from .. import lti
-from .._checks import check_finite, check_positive, is_concrete
+from .._checks import as_float, check_finite, check_positive, is_concrete
 from ..control.lqr import lqr
 
 __all__ = [
@@ -69,10 +69,6 @@ OUTPUTS = (
 )
 
 
-def _as_float(x):
-    return jnp.asarray(x, dtype=jnp.result_type(float))
-
-
 class Params(eqx.Module):
     r"""Parameters of the active two-dof suspension. Every field is a float array.
 
@@ -80,23 +76,23 @@ class Params(eqx.Module):
     ``ValueError`` naming the field); traced values (inside ``jit``/``grad``/``vmap``) are not.
     """
 
-    m1: jax.Array = eqx.field(converter=_as_float)
+    m1: jax.Array = eqx.field(converter=as_float)
     """Truck (primary, magnet-carrying) mass [kg]."""
-    m2: jax.Array = eqx.field(converter=_as_float)
+    m2: jax.Array = eqx.field(converter=as_float)
     """Car-body mass [kg]."""
-    k1: jax.Array = eqx.field(converter=_as_float)
+    k1: jax.Array = eqx.field(converter=as_float)
     """Equivalent (linearised) magnetic primary stiffness [N/m]."""
-    c1: jax.Array = eqx.field(converter=_as_float)
+    c1: jax.Array = eqx.field(converter=as_float)
     """Primary damping [N·s/m] (0 in the paper)."""
-    k2: jax.Array = eqx.field(converter=_as_float)
+    k2: jax.Array = eqx.field(converter=as_float)
     """Passive secondary stiffness [N/m]."""
-    c2: jax.Array = eqx.field(converter=_as_float)
+    c2: jax.Array = eqx.field(converter=as_float)
     """Passive secondary damping [N·s/m]."""
-    A0: jax.Array = eqx.field(converter=_as_float)
+    A0: jax.Array = eqx.field(converter=as_float)
     """Actuator piston cross-section [m²]."""
-    Cs: jax.Array = eqx.field(converter=_as_float)
+    Cs: jax.Array = eqx.field(converter=as_float)
     """Equivalent pneumatic capacity of the chamber [m³/Pa]."""
-    Rp: jax.Array = eqx.field(converter=_as_float)
+    Rp: jax.Array = eqx.field(converter=as_float)
     """Valve (flow) resistance [Pa·s/m³]."""
 
     def __check_init__(self):
@@ -156,7 +152,7 @@ def guideway_velocity_psd(A, speed) -> jax.Array:
     """
     check_positive("A", A, allow_zero=True, unit="m")
     check_positive("speed", speed, allow_zero=True, unit="m/s")
-    return _as_float(A) * _as_float(speed)
+    return as_float(A) * as_float(speed)
 
 
 def _matrices(p: Params):
@@ -230,7 +226,7 @@ def performance_weights(params: Params, H, mu=1.0):
     check_positive("H", H)
     check_positive("mu", mu, allow_zero=True)
     p = params
-    H, mu = _as_float(H), _as_float(mu)
+    H, mu = as_float(H), as_float(mu)
     q = jnp.stack([p.k1, mu * p.k2, p.m1, mu * p.m2, jnp.zeros_like(p.m1)]) / 2
     Q = H * jnp.diag(q)
     R = jnp.ones((1, 1), dtype=Q.dtype)

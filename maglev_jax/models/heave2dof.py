@@ -40,7 +40,7 @@ import jax
 import jax.numpy as jnp
 
 from .. import lti
-from .._checks import check_choice, check_finite, check_positive
+from .._checks import as_float, check_choice, check_finite, check_positive
 
 __all__ = [
     "Params",
@@ -61,10 +61,6 @@ OUTPUTS = ("carbody_acc", "carbody_disp", "gap", "stroke")
 _GA_CARBODY_MASS = {"empty": 9500.0, "half": 13000.0, "full": 16500.0}
 
 
-def _as_float(x):
-    return jnp.asarray(x, dtype=jnp.result_type(float))
-
-
 class Params(eqx.Module):
     r"""Parameters of the two-dof heave model. Every field is a float array (differentiable).
 
@@ -72,21 +68,21 @@ class Params(eqx.Module):
     ``ValueError`` naming the field); traced values (inside ``jit``/``grad``/``vmap``) are not.
     """
 
-    m1: jax.Array = eqx.field(converter=_as_float)
+    m1: jax.Array = eqx.field(converter=as_float)
     """Magnet-frame (levitation primary) mass [kg]."""
-    m2: jax.Array = eqx.field(converter=_as_float)
+    m2: jax.Array = eqx.field(converter=as_float)
     """Car-body mass [kg]."""
-    k1: jax.Array = eqx.field(converter=_as_float)
+    k1: jax.Array = eqx.field(converter=as_float)
     """Primary (magnetic) stiffness [N/m]."""
-    c1: jax.Array = eqx.field(converter=_as_float)
+    c1: jax.Array = eqx.field(converter=as_float)
     """Primary damping [N·s/m]."""
-    k2: jax.Array = eqx.field(converter=_as_float)
+    k2: jax.Array = eqx.field(converter=as_float)
     """Secondary stiffness [N/m]."""
-    c2: jax.Array = eqx.field(converter=_as_float)
+    c2: jax.Array = eqx.field(converter=as_float)
     """Secondary damping [N·s/m]."""
-    k1_2: jax.Array = eqx.field(converter=_as_float, default=0.0)
+    k1_2: jax.Array = eqx.field(converter=as_float, default=0.0)
     """Quadratic coefficient of the primary force law [N/m²] (0: linear primary)."""
-    k1_3: jax.Array = eqx.field(converter=_as_float, default=0.0)
+    k1_3: jax.Array = eqx.field(converter=as_float, default=0.0)
     """Cubic coefficient of the primary force law [N/m³] (0: linear primary)."""
 
     def __check_init__(self):
