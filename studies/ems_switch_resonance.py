@@ -30,6 +30,7 @@ jax.config.update("jax_enable_x64", True)
 
 import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402
+from jax.flatten_util import ravel_pytree  # noqa: E402
 
 from maglev_jax import plotting  # noqa: E402
 from maglev_jax.guideway import girders  # noqa: E402
@@ -40,6 +41,31 @@ FRONT = 25.5  # m: bogies 1-6 over the long span (8.4-25.9 m)
 AMPLITUDE = 1e4  # N
 SETTLE_S = 3.0  # s of standing before the sweep
 PAPER = {"static_long_span_mm": -1.7, "vertical_gap_swing_mm": 1.2, "lateral_gap_swing_mm": 4.0}
+
+
+def coupled_modes(p: es.Params, drive: es.Drive, y) -> list[dict]:
+    """Each girder mode's frequency [Hz] and damping ratio in the coupled vehicle–switch
+    linearisation about the standing state ``y`` (``jax.jacfwd`` of the vector field, numpy
+    eigenvalues): the eigenpair whose girder motion lies ≥ 90 % in that mode and that has the
+    largest share of it. The levitation loops load the girder through the magnets, so these
+    differ from the bare-girder ``girders.natural_frequencies_hz`` and Table 6 damping."""
+    flat, unravel = ravel_pytree(y)
+    a = np.asarray(jax.jacfwd(lambda v: ravel_pytree(
+        es.vector_field(0.0, unravel(v), (p, drive)))[0])(flat))  # fmt: skip
+    lam, vec = np.linalg.eig(a)
+    n = len(p.girders.names)
+    zero = jax.tree.map(jnp.zeros_like, y)
+    pos = [int(np.argmax(np.abs(ravel_pytree(dict(zero, q=jnp.eye(n)[j]))[0]))) for j in range(n)]
+    gq = np.abs(vec[pos, :])  # girder block of every eigenvector
+    share = gq / np.maximum(np.linalg.norm(gq, axis=0), 1e-300)
+    out = []
+    for j in range(n):
+        score = np.where((share[j] >= 0.9) & (lam.imag > 0), gq[j] / np.linalg.norm(vec, axis=0),
+                         -1.0)  # fmt: skip
+        k = int(np.argmax(score))
+        out.append({"coupled_hz": float(abs(lam[k]) / (2 * np.pi)),
+                    "coupled_damping_ratio": float(-lam[k].real / abs(lam[k]))})  # fmt: skip
+    return out
 
 
 def main(argv=None):
@@ -81,6 +107,12 @@ def main(argv=None):
     names = p.girders.names
     dq = o["q"] - q_static[None, :]
     fn = np.asarray(girders.natural_frequencies_hz(p.girders))
+    zeta = np.asarray(girders.damping_ratios(p.girders))
+    coupled = coupled_modes(p, still, y0)
+    # steady resonance of a modal coordinate under the unit-shape 1e4 N shaker at its segment
+    # centre: F ψ(mid) / (2 ζ k), with ψ(mid) = sin(nπ/2) for the sine shapes
+    psi_mid = np.abs(np.sin(np.asarray(p.girders.mode_number) * np.pi / 2))
+    stiff = np.asarray(p.girders.modal_stiffness)
     modes = {
         names[j]: {
             "natural_hz": float(fn[j]),
@@ -88,6 +120,14 @@ def main(argv=None):
             "dynamic_amplitude_mm": 1e3 * float(np.abs(dq[:, j]).max()),
             "at_sweep_hz": float(freq[np.argmax(np.abs(dq[:, j]))]),
             "swept": bool(f0 <= fn[j] <= f1),
+            "bare_damping_ratio": float(zeta[j]),
+            **coupled[j],
+            # the steady resonance amplitude the shaker alone would build: bare girder (Table 6
+            # damping) and with the coupled damping ratio
+            "steady_resonance_bare_mm": 1e3
+            * float(AMPLITUDE * psi_mid[j] / (2 * zeta[j] * stiff[j])),
+            "steady_resonance_coupled_mm": 1e3
+            * float(AMPLITUDE * psi_mid[j] / (2 * coupled[j]["coupled_damping_ratio"] * stiff[j])),
         }
         for j in range(len(names))
     }
@@ -149,11 +189,15 @@ def main(argv=None):
     print(f"  sweep {f0:g}-{f1:g} Hz at {rate:g} Hz/s: {t_sim:.1f} s, {s['solver_steps']} steps")
     print(f"  static long-span mid-span deflection {s['static_long_span_mid_mm']:.2f} mm "
           f"(paper {PAPER['static_long_span_mm']} mm)")  # fmt: skip
-    print("    mode                   f [Hz]   static [mm]   dynamic amplitude [mm]")
+    print("    mode              bare f [Hz] ζ   coupled f [Hz] ζ   static [mm]  amplitude [mm]"
+          "  steady bare/coupled [mm]")  # fmt: skip
     for n, m in modes.items():
         if m["swept"]:
-            print(f"    {n:22s} {m['natural_hz']:6.1f}   {m['static_mm']:9.3f}     "
-                  f"{m['dynamic_amplitude_mm']:9.4f}")  # fmt: skip
+            print(f"    {n:17s} {m['natural_hz']:6.2f} {m['bare_damping_ratio']:.3f}"
+                  f"   {m['coupled_hz']:6.2f} {m['coupled_damping_ratio']:.3f}"
+                  f"   {m['static_mm']:9.3f}   {m['dynamic_amplitude_mm']:9.3f}"
+                  f"      {m['steady_resonance_bare_mm']:.2f} / "
+                  f"{m['steady_resonance_coupled_mm']:.2f}")  # fmt: skip
     print(
         f"  vertical gap {s['vertical_gap_mm']['min']:.2f}..{s['vertical_gap_mm']['max']:.2f} mm;"
         f" swing per bogie " + " ".join(f"{x:.2f}" for x in s["vertical_gap_swing_mm_per_bogie"])

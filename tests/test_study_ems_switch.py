@@ -37,3 +37,38 @@ def test_contact_speed_smoke(tmp_path):
     g = s["gradient_at_20kmh"]
     np.testing.assert_allclose(g["grad"]["c_air_y"], g["grad_fd"]["c_air_y"], rtol=0.05)
     assert s["tuning"]["loss_end_mm"] < s["tuning"]["loss_start_mm"]
+
+
+def test_resonance_dwell_matches_coupled_linearisation():
+    """Time domain against the eigen-analysis: the standing vehicle's levitation loops load the
+    long span's first vertical mode (lower frequency, more damping than Table 6's 2 %); a 1e4 N
+    dwell at the coupled frequency builds the modal amplitude F/(2ζk) that the coupled damping
+    ratio predicts, not the bare girder's."""
+    import jax
+
+    from maglev_jax.guideway import girders
+    from maglev_jax.models import ems_switch as es
+    from maglev_jax.simulate import simulate
+
+    mod = load("ems_switch_resonance")
+    p = es.Params.korea_urban()
+    still = es.Drive(front0=mod.FRONT, speed=0.0)
+    settle = simulate(es.vector_field, es.initial_state(p, still), 3.0, args=(p, still),
+                      n_save=2, rtol=1e-6, atol=1e-9, throw=False)  # fmt: skip
+    y0 = jax.tree.map(lambda a: a[-1], settle.ys)
+    j = p.girders.names.index("seg2_vertical_1")
+    m = mod.coupled_modes(p, still, y0)[j]
+    zeta_bare = float(girders.damping_ratios(p.girders)[j])
+    assert 11.0 < m["coupled_hz"] < 12.8 and m["coupled_damping_ratio"] > 2 * zeta_bare
+    dwell = es.Drive(front0=mod.FRONT, speed=0.0, shaker_amplitude=mod.AMPLITUDE,
+                     shaker_f0_hz=m["coupled_hz"], shaker_rate_hz_s=0.0)  # fmt: skip
+    tr = simulate(es.vector_field, y0, 4.0, args=(p, dwell), n_save=4001, rtol=1e-6, atol=1e-9,
+                  throw=False)  # fmt: skip
+    q = np.asarray(tr.ys["q"][:, j])
+    tail = q[-1000:]  # the last second, after five time constants 1/(ζω)
+    amp = 0.5 * (tail.max() - tail.min())
+    k = float(p.girders.modal_stiffness[j])
+    predicted = mod.AMPLITUDE / (2 * m["coupled_damping_ratio"] * k)
+    assert tr.ok
+    np.testing.assert_allclose(amp, predicted, rtol=0.15)
+    assert amp < 0.5 * mod.AMPLITUDE / (2 * zeta_bare * k)  # well below the bare resonance
