@@ -15,7 +15,7 @@ def quickstart_lines():
 def test_quickstart_has_exactly_two_commands_and_ci_runs_the_second():
     lines = quickstart_lines()
     assert len(lines) == 2
-    assert "studies/ga_urban_maglev_ride.py" in lines[0]
+    assert "studies/reproduce_all.py" in lines[0]
     assert "pytest" in lines[1]
     ci = (ROOT / ".ci" / "run").read_text().splitlines()
     assert lines[1] in ci
