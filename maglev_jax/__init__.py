@@ -31,7 +31,11 @@ __all__ = [
 
 
 def enable_x64(enabled: bool = True) -> None:
-    """Turn JAX's float64 mode on (or off). Call before any array is created."""
+    """Turn JAX's float64 mode on (or off). Call before any array is created.
+
+    It carries no physical units. Source: JAX's documented ``jax_enable_x64`` configuration flag
+    (``jax.config.update``).
+    """
     import jax
 
     jax.config.update("jax_enable_x64", bool(enabled))

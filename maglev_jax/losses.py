@@ -139,7 +139,9 @@ def time_domain_rms(
     taken over t ≥ t_settle.
 
     Returns:
-        ``{output: (n_speeds, n_seeds) RMS}``.
+        ``{output: (n_speeds, n_seeds) RMS}`` in the output's unit ([m/s²] for accelerations,
+        [m] for displacements). Source: exact discretisation in ``lti.lsim``; ISO 2631-1
+        weightings as in RIDE.md.
     """
     weightings = dict(weightings or {})
     check_positive("dt", dt, unit="s")
@@ -173,7 +175,13 @@ def time_domain_rms(
 
 
 def speed_average(rms_by_speed, weights=None):
-    r"""Mean of a per-speed measure over speeds (optionally weighted: Σ w_i x_i / Σ w_i)."""
+    r"""Mean of a per-speed measure over speeds (optionally weighted: Σ w_i x_i / Σ w_i), along
+    axis 0.
+
+    The result has the measure's unit (e.g. [m/s²] for an RMS acceleration); ``weights`` are
+    relative [-]. Source: assumed — a plain arithmetic mean over the chosen speed grid, our
+    scalarisation of a per-speed loss for ``tune``.
+    """
     x = jnp.asarray(rms_by_speed)
     if weights is None:
         return jnp.mean(x, axis=0)

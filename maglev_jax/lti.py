@@ -66,14 +66,9 @@ def _names(kind: str, names: Sequence[str] | None, n: int) -> tuple[str, ...]:
 
 
 class StateSpace(eqx.Module):
-    r"""A continuous-time state-space system :math:`\dot x = Ax + Bu,\ y = Cx + Du`.
-
-    Arguments:
-        A: ``(..., n, n)`` state matrix [1/s].
-        B: ``(..., n, m)`` input matrix.
-        C: ``(..., p, n)`` output matrix.
-        D: ``(..., p, m)`` feedthrough; ``None`` means zeros.
-        inputs, outputs, states: names (static tuples of strings); default ``u0, y0, x0, ...``.
+    r"""A continuous-time state-space system :math:`\dot x = Ax + Bu,\ y = Cx + Du`, in
+    python-control's conventions (``control.ss``; fields below). ``D=None`` means zeros; names
+    default to ``u0, y0, x0, ...``.
 
     Shapes are checked at construction: a mismatch raises ``ValueError`` naming the matrix and the
     dimension. Select by name with ``sys["carbody_acc", "guideway"]`` (outputs, inputs; each a name,
@@ -81,12 +76,19 @@ class StateSpace(eqx.Module):
     """
 
     A: jax.Array
+    """State matrix ``(..., n, n)``: entry (i, j) in [x_i/(s·x_j)] ([1/s] for like units)."""
     B: jax.Array
+    """Input matrix ``(..., n, m)``: entry (i, j) in [x_i/(s·u_j)]."""
     C: jax.Array
+    """Output matrix ``(..., p, n)``: entry (i, j) in [y_i/x_j]."""
     D: jax.Array
+    """Feedthrough ``(..., p, m)``: entry (i, j) in [y_i/u_j]."""
     inputs: tuple[str, ...] = eqx.field(static=True)
+    """Input names (static structure)."""
     outputs: tuple[str, ...] = eqx.field(static=True)
+    """Output names (static structure)."""
     states: tuple[str, ...] = eqx.field(static=True)
+    """State names (static structure)."""
 
     def __init__(self, A, B, C, D=None, *, inputs=None, outputs=None, states=None):
         A, B, C = (jnp.asarray(M) for M in (A, B, C))
@@ -282,7 +284,8 @@ def freqresp(
             function, or the fallback is evaluated for every system.
 
     Returns:
-        complex array ``(..., n_out, n_in, n_omega)``.
+        complex array ``(..., n_out, n_in, n_omega)``, entry (i, j) in [y_i/u_j] (python-control's
+        ``frequency_response`` layout; the modal path is the eigenvalue residue expansion).
     """
     check_choice("method", method, ("auto", "modal", "solve"))
     omega = jnp.asarray(omega)
@@ -302,7 +305,8 @@ def freqresp_with_rate(sys: StateSpace, omega, value: str, rate: str, **kwargs) 
     .. math:: H_r(j\omega) = H_{y,\mathrm{value}}(j\omega) + j\omega\, H_{y,\mathrm{rate}}(j\omega).
 
     Returns ``(..., n_out, 1, n_omega)`` (the input named ``value``), so it composes with
-    ``ride.response_psd``. Keyword arguments go to :func:`freqresp`.
+    ``ride.response_psd``; entries in [output unit / value unit], ``omega`` in [rad/s]. Keyword
+    arguments go to :func:`freqresp`. Source: README design notes ("Guideway rate as an input").
     """
     H = freqresp(sys.select(inputs=(value, rate)), omega, **kwargs)
     omega = jnp.asarray(omega)
@@ -495,17 +499,20 @@ def step_info(
 
 
 def poles(sys: StateSpace) -> jax.Array:
-    """Eigenvalues of A [1/s], complex, shaped ``(..., n)``."""
+    """Eigenvalues of A [1/s], complex, shaped ``(..., n)`` (``jnp.linalg.eigvals``, JAX's numpy
+    API; python-control's ``poles``)."""
     return jnp.linalg.eigvals(sys.A)
 
 
 def is_stable(sys: StateSpace, margin=0.0) -> jax.Array:
-    """True where every pole has real part < −margin [1/s] (asymptotic stability)."""
+    """True where every pole has real part < −margin [1/s] (asymptotic stability: A is Hurwitz),
+    shaped like the batch axes."""
     return jnp.all(jnp.real(poles(sys)) < -margin, axis=-1)
 
 
 def to_control(sys: StateSpace):
-    """The same system as a ``control.StateSpace`` (python-control), names included."""
+    """The same system as a ``control.StateSpace`` (python-control), names included. It adds
+    no physical units of its own: the matrices keep the system's units."""
     try:
         import control
     except ImportError as e:  # pragma: no cover - depends on the environment
@@ -544,6 +551,8 @@ def linearize(
 
     ``y0`` need not be an equilibrium (f(y0) is not subtracted: the result describes deviations
     from the trajectory through y0 to first order only where f(y0) = 0 on the states kept).
+    Units follow the model's: A (i, j) in [y_i/(s·y_j)], B in [y_i/(s·u_j)], C in [out_i/y_j],
+    D in [out_i/u_j], ``t`` in [s].
     """
     if not callable(vector_field):
         raise TypeError(f"vector_field must be callable f(t, y, args); got {vector_field!r}")
@@ -585,7 +594,7 @@ def characteristic_polynomial(A) -> jax.Array:
     det(sI − A), by the Faddeev–LeVerrier recursion
 
     .. math:: M_0 = 0,\; c_n = 1,\quad M_k = A M_{k-1} + c_{n-k+1} I,\quad
-              c_{n-k} = -	frac1k \operatorname{tr}(A M_k),
+              c_{n-k} = -\frac1k \operatorname{tr}(A M_k),
 
     which uses only products and traces (no eigenvalues): exact in exact arithmetic, well
     conditioned for the small (n ≲ 6) stability problems here, and differentiable."""
@@ -609,6 +618,9 @@ def hurwitz(coeffs) -> tuple[jax.Array, jax.Array]:
     :math:`H_{ij} = a_{2j-i}` (a_k the coefficient of s^{n-k}, zero outside 0…n), and whether all
     are positive (every root in the open left half-plane). For the cubic
     s³ + a1 s² + a2 s + a3: Δ1 = a1, Δ2 = a1 a2 − a3, Δ3 = a3 Δ2.
+
+    Units: for a characteristic polynomial in s [1/s] the coefficient a_k is in [1/s^k] and the
+    minors carry the matching products; ``stable`` is a bool (no physical units).
     """
     a = jnp.asarray(coeffs)
     if a.ndim != 1 or a.shape[0] < 2:

@@ -11,7 +11,8 @@ __all__ = ["use_agg", "band_chart", "save"]
 
 
 def use_agg():
-    """Select the non-interactive Agg backend (scripts and tests write PNGs, no screen)."""
+    """Select matplotlib's non-interactive Agg backend (scripts and tests write PNGs, no
+    screen) and return ``matplotlib.pyplot``; no physical units."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -21,7 +22,8 @@ def use_agg():
 
 
 def band_chart(ax, center_hz, band_rms, *, label=None, **kwargs):
-    """Draw 1/3-octave band RMS values [m/s²] against band centre [Hz] on log–log axes."""
+    """Draw 1/3-octave band RMS values [m/s²] against band centre [Hz] on matplotlib log–log
+    axes ``ax`` (the layout of GA Fig. 2 / RIDE.md's one-third-octave bands); returns ``ax``."""
     ax.loglog(
         np.asarray(center_hz), np.asarray(band_rms), marker="o", ms=3.5, label=label, **kwargs
     )
@@ -32,7 +34,8 @@ def band_chart(ax, center_hz, band_rms, *, label=None, **kwargs):
 
 
 def save(fig, path, dpi=130):
-    """Save ``fig`` to ``path`` (PNG) and close it; returns the path."""
+    """Save the matplotlib ``fig`` to ``path`` (PNG at ``dpi`` [dots per inch]) and close it;
+    returns the path; no physical units."""
     import matplotlib.pyplot as plt
 
     fig.tight_layout()

@@ -36,27 +36,27 @@ __all__ = ["simulate", "Trajectory"]
 
 
 class Trajectory(eqx.Module):
-    """The result of :func:`simulate`.
-
-    Attributes:
-        ts: saved times ``(n_save,)`` [s].
-        ys: saved states ``(n_save, n_states)`` (or the pytree of the state).
-        outputs: ``{name: (n_save, ...)}`` from the model's ``outputs`` function (empty if none).
-        stats: solver statistics (``num_steps``, ``num_accepted_steps``, ``num_rejected_steps``).
-        result: diffrax's result code (``diffrax.RESULTS``; ``event_occurred`` when an ``event``
-            ended the solve).
-        event_time: the time the ``event`` function crossed zero [s] (NaN without an event or
-            if it never crossed).
-        event_state: the state at ``event_time`` (NaN like it).
-    """
+    """The result of :func:`simulate` (a ``diffrax.diffeqsolve`` solution; fields below)."""
 
     ts: jax.Array
+    """Saved times ``(n_save,)`` [s]."""
     ys: Any
+    """Saved states ``(n_save, n_states)`` (or the pytree of the state), in the model's state
+    units (e.g. [m], [m/s])."""
     outputs: dict
+    """``{name: (n_save, ...)}`` from the model's ``outputs`` function (empty if none), each in
+    its own unit as the model documents it (e.g. [m/s²])."""
     stats: dict
+    """Solver statistics: step counts [-] (``num_steps``, ``num_accepted_steps``,
+    ``num_rejected_steps``)."""
     result: Any
+    """diffrax's result code (``diffrax.RESULTS``; ``event_occurred`` when an ``event`` ended the
+    solve); no physical units."""
     event_time: jax.Array = eqx.field(default_factory=lambda: jnp.asarray(jnp.nan))
+    """The time the ``event`` function crossed zero [s] (NaN without an event or if it never
+    crossed)."""
     event_state: Any = None
+    """The state at ``event_time``, in the state's units (e.g. [m], [m/s]; NaN like it)."""
 
     @property
     def ok(self) -> jax.Array:

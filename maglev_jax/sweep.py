@@ -611,6 +611,9 @@ def sweep(
 ):
     r"""Evaluate ``fn`` over the Cartesian product of ``axes``; return an ``xarray.Dataset``.
 
+    No physical units of its own: the axes and outputs keep the caller's units (SI by the
+    package's convention), recorded with ``units=``.
+
     Args:
         fn: pure JAX function of one case, ``fn(**{axis: scalar})`` returning a dict of named
             outputs (scalars or fixed-shape arrays, any units). It is traced once, vmapped over
@@ -804,6 +807,9 @@ def open_store(store: str | os.PathLike):
     Raises:
         ValueError if ``store`` is not a sweep store or is incomplete (naming the missing or
         unusable chunks; rerun :func:`sweep` with the same arguments to finish it).
+
+    The store itself has no physical units: each variable's unit is in the dataset's ``units``
+    attrs. The store is numpy ``.npz`` chunks plus ``meta.json``, not zarr (README design notes).
     """
     if not isinstance(store, str | os.PathLike):
         raise TypeError(f"store must be a directory path; got {type(store).__name__}")

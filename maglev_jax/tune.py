@@ -132,45 +132,46 @@ _WINDOW = 5  # steps over which the relative change of L_A is measured
 
 
 class TuneResult(eqx.Module):
-    r"""The result of :func:`minimize` (histories are per step, concatenated over outer rounds).
-
-    Attributes:
-        params: the tuned parameters (same type as ``params0``; frozen fields unchanged).
-        loss: the objective ``loss(params)`` (not the penalised one) at ``params``.
-        loss_history: ``(n_iter,)`` the objective at each iterate.
-        constraint_history: ``(n_iter, n_constraints)``: per constraint callable, the max over
-            its entries (≤ 0 feasible) at each iterate, in its own units.
-        grad_norm_history: ``(n_iter,)`` ‖∇_u L_A‖∞ (the reparametrised, penalised objective's
-            gradient, the quantity the stopping test uses).
-        param_history: ``{name: (n_iter,)}`` each free field at each iterate.
-        n_loss_evals: every evaluation of ``loss`` (module docstring: Evaluation counts).
-        n_grad_evals: every evaluation of its gradient.
-        n_outer_rounds: augmented-Lagrangian rounds run (1 without constraints).
-        n_traces: times the step was traced (1: compiled once for the whole run).
-        n_restarts: optimiser-memory restarts (module docstring: Inner runs).
-        reason: why it stopped: starts with ``"converged:"``, ``"max steps"`` or
-            ``"non-finite"``.
-        converged: True when ``reason`` starts with ``"converged:"``.
-        constraints: ``(n_constraints,)`` the max entry of each constraint at ``params``.
-        multipliers: ``(m,)`` the Lagrange multiplier estimates of all constraint entries
-            (flattened in order), in the user's units: ∇loss + Σ_j λ_j ∇g_j = 0 at a KKT point.
+    r"""The result of :func:`minimize` (histories are per step, concatenated over outer rounds;
+    optax inner runs, augmented Lagrangian of Nocedal & Wright §17.4: module docstring). Units
+    below: [loss] is the unit of the user's ``loss``, [g] that of each constraint's entries.
     """
 
     params: Any
+    """Nested structure: the tuned parameters (same type as ``params0``; units on its fields;
+    frozen fields unchanged)."""
     loss: float
+    """The objective ``loss(params)`` (not the penalised one) at ``params`` [loss]."""
     loss_history: np.ndarray
+    """``(n_iter,)`` the objective at each iterate [loss]."""
     constraint_history: np.ndarray
+    """``(n_iter, n_constraints)``: per constraint callable, the max over its entries (≤ 0
+    feasible) at each iterate [g]."""
     grad_norm_history: np.ndarray
+    """``(n_iter,)`` ‖∇_u L_A‖∞ [-] (the reparametrised, normalised and penalised objective's
+    gradient, the quantity the stopping test uses)."""
     param_history: dict
+    """``{name: (n_iter,)}`` each free field at each iterate, in the field's unit (e.g. [N/m])."""
     n_loss_evals: int
+    """Every evaluation of ``loss`` [-] (a count; module docstring: Evaluation counts)."""
     n_grad_evals: int
+    """Every evaluation of its gradient [-] (a count)."""
     n_outer_rounds: int
+    """Augmented-Lagrangian rounds run [-] (1 without constraints)."""
     n_traces: int
+    """Times the step was traced [-] (1: compiled once for the whole run)."""
     n_restarts: int
+    """Optimiser-memory restarts [-] (module docstring: Inner runs)."""
     reason: str
+    """Why it stopped (no physical units): starts with ``"converged:"``, ``"max steps"`` or
+    ``"non-finite"``."""
     converged: bool
+    """True when ``reason`` starts with ``"converged:"`` (no physical units)."""
     constraints: np.ndarray
+    """``(n_constraints,)`` the max entry of each constraint at ``params`` [g]."""
     multipliers: np.ndarray
+    """``(m,)`` the Lagrange multiplier estimates of all constraint entries (flattened in order)
+    [loss/g]: ∇loss + Σ_j λ_j ∇g_j = 0 at a KKT point."""
 
     def plot(self, ax=None):
         """Loss history (log y when positive) and max constraint violation (twin log axis).
@@ -462,7 +463,8 @@ def default_optimizer() -> optax.GradientTransformationExtraArgs:
 
     The line search's bracketing phase doubles the trial step, and the first L-BFGS step is the
     bare gradient, so leaving the flat tail of a bound's map (a start on a bound: ∂x/∂u ≈ 1e-6
-    of the range) takes about log2(1e6) ≈ 20 doublings before the usual handful of trials."""
+    of the range) takes about log2(1e6) ≈ 20 doublings before the usual handful of trials.
+    An optimiser object: it carries no physical units."""
     return optax.lbfgs(
         linesearch=optax.scale_by_zoom_linesearch(
             max_linesearch_steps=40, initial_guess_strategy="one"
@@ -487,21 +489,21 @@ def minimize(
     ``constraints(params) <= 0`` (method, stopping rules and counts: module docstring).
 
     Args:
-        loss: pure JAX function ``loss(params) -> scalar`` (0-d float array; the objective, any
-            units), differentiable in the free fields. It is traced once.
+        loss: pure JAX function ``loss(params) -> scalar`` (0-d float array; the objective, in
+            any unit [loss]), differentiable in the free fields. It is traced once.
         params0: the start, an :class:`equinox.Module` whose fields are float arrays (e.g.
             ``heave2dof.Params.ga_urban_maglev()``); its free fields must be scalars.
-        free: dict field name -> ``(lower, upper)`` bounds in the field's units; either may be
-            ``None`` (one-sided or unbounded). Held exactly by the reparametrisation of the
-            module docstring. Fields not named are frozen.
+        free: dict field name -> ``(lower, upper)`` bounds in the field's units (e.g. [N/m] for
+            ``k2``); either may be ``None`` (one-sided or unbounded). Held exactly by the
+            reparametrisation of the module docstring. Fields not named are frozen.
         optimizer: optax transformation for the reparametrised problem (default
             ``optax.lbfgs()`` with its zoom line search).
         steps: maximum steps per inner run (per outer round with constraints).
-        tol: stopping tolerance: ‖∇_u L_A‖∞ ≤ tol·(1 + |L_A|), relative change of L_A over 5
+        tol: stopping tolerance [-]: ‖∇_u L_A‖∞ ≤ tol·(1 + |L_A|), relative change of L_A over 5
             steps ≤ tol·(1 + |L_A|); constraint measure V ≤ tol·(1 + |f̃|).
         constraints: callable ``g(params) -> array`` or tuple of them, feasible where every entry
             is ≤ 0 (any shape and units).
-        penalty: initial augmented-Lagrangian penalty μ (on the normalised objective, module
+        penalty: initial augmented-Lagrangian penalty μ [-] (on the normalised objective, module
             docstring).
         outer_rounds: maximum augmented-Lagrangian rounds (ignored without constraints).
         progress: show a tqdm bar (on stderr) with the loss and ‖∇‖ per step.

@@ -271,7 +271,8 @@ def _observer_matrices(p: ControllerParams):
 def observer(p: ControllerParams) -> lti.StateSpace:
     r"""The five-state observer (module docstring): inputs ("gap", "magnet_acc") = (g_m [m],
     a_m [m/s²]), outputs ``OBSERVER_OUTPUTS`` = (â [m/s²], v̂ [m/s], x̂ [m], ĝ' [m/s], ĝ [m]),
-    states ``STATES_CTRL``."""
+    states ``STATES_CTRL``. Source: our reading of the EMS switch paper's eq. 16 (matrices
+    unreadable) with Table 4's T1, T3, T4, V1, V2 (PAPERS.md §5; module docstring)."""
     A, B, C, D = _observer_matrices(p)
     return lti.StateSpace(
         A, B, C, D, inputs=CTRL_INPUTS, outputs=OBSERVER_OUTPUTS, states=STATES_CTRL
@@ -280,7 +281,9 @@ def observer(p: ControllerParams) -> lti.StateSpace:
 
 def feedback_gains(p: ControllerParams) -> jax.Array:
     r"""The SI gain row k (5,) with Δv = k · (â, v̂, x̂, ĝ', ĝ) [V per unit of each estimate]:
-    k = −G (K_zpp τ², K_zp τ, K_z, −K_gp τ, −K_g) (module docstring)."""
+    k = −G (K_zpp τ², K_zp τ, K_z, −K_gp τ, −K_g): [V/(m/s²)], [V/(m/s)], [V/m], [V/(m/s)],
+    [V/m]. Source: Table 4's dimensionless gains (PAPERS.md §5); the scales G, τ are assumed
+    (module docstring)."""
     G, tau = p.volts_per_metre, p.time_unit
     return -G * jnp.stack([p.K_zpp * tau**2, p.K_zp * tau, p.K_z, -p.K_gp * tau, -p.K_g])
 
@@ -288,7 +291,9 @@ def feedback_gains(p: ControllerParams) -> jax.Array:
 def controller(p: ControllerParams) -> lti.StateSpace:
     r"""The gap controller: inputs ("gap", "magnet_acc") = (measured gap deviation Δg [m],
     measured magnet acceleration ẍ [m/s²], up positive), output ("voltage",) = the coil voltage
-    deviation Δv [V]; states ``STATES_CTRL`` (the observer's)."""
+    deviation Δv [V]; states ``STATES_CTRL`` (the observer's). Source: state feedback on the
+    :func:`observer` estimates with :func:`feedback_gains` (EMS switch paper eqs. 15–16,
+    Table 4; PAPERS.md §5)."""
     A, B, C, D = _observer_matrices(p)
     k = feedback_gains(p)[None, :]
     return lti.StateSpace(
@@ -302,7 +307,9 @@ def controller(p: ControllerParams) -> lti.StateSpace:
 
 
 def equilibrium_current(magnet: EMSMagnetParams, mass) -> jax.Array:
-    """The current [A] that carries ``mass`` [kg] × g_n at the target gap z0."""
+    """The current [A] that carries ``mass`` [kg] × g_n at the target gap z0 [m], from the
+    force law F = (μ0N²A/4)(i/z)² of the EMS switch paper's eq. 3 (PAPERS.md §5;
+    :func:`maglev_jax.magnets.ems.nominal_current`)."""
     check_positive("mass", mass, unit="kg")
     return magnet_ems.nominal_current(magnet, as_float(mass) * STANDARD_GRAVITY, magnet.z0)
 
@@ -342,6 +349,9 @@ def single_magnet_loop(
     - ``closed_loop``: the plant with :func:`controller` fed by the plant's gap and acceleration
       outputs; states ``PLANT_STATES + STATES_CTRL``, inputs ("rail", "force"), outputs
       ``LOOP_OUTPUTS`` (the voltage is now the controller's).
+
+    Source: the linearised magnet of the EMS switch paper's eqs. 3–9 in flux form and the
+    :func:`controller` (PAPERS.md §5; module docstring).
     """
     Ap, Bp, Cp, Dp = _plant(magnet, mass)
     ol = lti.StateSpace(
@@ -366,8 +376,9 @@ def single_magnet_loop(
 def loop_gain(magnet: EMSMagnetParams, ctrl: ControllerParams, mass) -> lti.StateSpace:
     r"""The loop broken at the coil voltage, L(s) = −K(s) P(s) (P from Δv to the measured gap and
     acceleration, K the :func:`controller`), so the closed loop's characteristic equation is
-    1 + L(s) = 0; input ("voltage",), output ("loop_return",). Its crossover is the loop's
-    bandwidth."""
+    1 + L(s) = 0; input ("voltage",) [V], output ("loop_return",) [V], so L is dimensionless
+    [V/V]. Its crossover is the loop's bandwidth. Source: the standard broken-loop (Nyquist)
+    construction on :func:`single_magnet_loop`'s plant and :func:`controller` (PAPERS.md §5)."""
     Ap, Bp, Cp, _ = _plant(magnet, mass)
     k = controller(ctrl)
     Bv, Cm = Bp[:, :1], Cp[:2]
@@ -384,7 +395,8 @@ def loop_gain(magnet: EMSMagnetParams, ctrl: ControllerParams, mass) -> lti.Stat
 def static_stiffness(magnet: EMSMagnetParams, ctrl: ControllerParams, mass) -> jax.Array:
     r"""The closed loop's static stiffness k_s = K_i G (K_z + K_g)/R − K_z,mag [N/m]: a constant
     upward force f gives Δg = −f/k_s; k_s > 0 is the static stability condition (module
-    docstring). Needs R > 0."""
+    docstring). Needs R > 0 [Ω]. Source: the DC limit of the linearised loop (EMS switch paper
+    eqs. 8–9 and Table 4; PAPERS.md §5)."""
     check_positive("R", magnet.R, unit="Ω (static_stiffness needs a resistive coil)")
     lin = magnet_ems.linearization(magnet, equilibrium_current(magnet, mass), magnet.z0)
     return lin["K_i"] * ctrl.volts_per_metre * (ctrl.K_z + ctrl.K_g) / magnet.R - lin["K_z"]
@@ -399,13 +411,19 @@ class SingleMagnetArgs(eqx.Module):
     r"""Arguments of :func:`vector_field`: the magnet, the controller, the carried ``mass`` [kg]
     and the (constant) excitation: rail displacement ``rail`` [m] (up) and upward external
     force ``force`` [N]. ``rail`` and ``force`` are scalar fields, so ``lti.linearize(...,
-    inputs=("rail", "force"))`` gives the B and D columns."""
+    inputs=("rail", "force"))`` gives the B and D columns. Source: EMS switch paper eqs. 3–9,
+    14–16 and Table 4 (PAPERS.md §5; module docstring)."""
 
     magnet: EMSMagnetParams
+    """Nested structure: the electromagnet (:class:`EMSMagnetParams`; units on its fields)."""
     ctrl: ControllerParams
+    """Nested structure: the gap controller (:class:`ControllerParams`; units on its fields)."""
     mass: jax.Array = eqx.field(converter=as_float)
+    """Vehicle mass carried by the magnet [kg] (e.g. :func:`magnet_mass_share`)."""
     rail: jax.Array = eqx.field(converter=as_float, default=0.0)
+    """Constant rail displacement r [m], positive up."""
     force: jax.Array = eqx.field(converter=as_float, default=0.0)
+    """Constant external force f on the magnet [N], positive up."""
 
     def __check_init__(self):
         check_positive("mass", self.mass, unit="kg")
@@ -451,15 +469,17 @@ def vector_field(t, y, args: SingleMagnetArgs) -> jax.Array:
 
 def outputs(t, y, args: SingleMagnetArgs) -> dict[str, jax.Array]:
     """Named outputs of :func:`vector_field`: absolute ``gap`` [m], ``magnet_acc`` [m/s²],
-    ``current`` [A], ``voltage`` [V] (the linear loop's outputs are their deviations)."""
+    ``current`` [A], ``voltage`` [V] (the linear loop's outputs are their deviations). Source:
+    EMS switch paper eqs. 3 and 7 (PAPERS.md §5), as in :func:`vector_field`."""
     del t
     gap, current, acc, voltage, _, _ = _signals(y, args)
     return {"gap": gap, "magnet_acc": acc, "current": current, "voltage": voltage}
 
 
 def initial_state(args: SingleMagnetArgs) -> jax.Array:
-    """The equilibrium state at rail = 0, force = 0: x = ẋ = 0, ψ = L0 i_eq, controller at
-    rest (8,)."""
+    """The equilibrium state (8,) at rail = 0, force = 0: x = 0 [m], ẋ = 0 [m/s],
+    ψ = L0 i_eq [Wb] (L0 = μ0N²A/(2 z0), EMS switch paper eqs. 8–9, PAPERS.md §5),
+    controller states at rest (zero)."""
     mg = args.magnet
     psi = mg.coil_constant * equilibrium_current(mg, args.mass) / mg.z0
     return jnp.concatenate([jnp.stack([jnp.zeros_like(psi), jnp.zeros_like(psi), psi]),

@@ -317,6 +317,9 @@ def care(A: Any, B: Any, Q: Any, R: Any, N: Any = None) -> jax.Array:
     function of the Hamiltonian plus Newton–Kleinman refinement; differentiable by implicit
     differentiation (see the module docstring). Raises ``ValueError`` on bad shapes, non-symmetric
     ``Q``/``R``, ``R`` not positive definite, or (concrete inputs) no stabilising solution.
+
+    Units follow the model: with x in [x] and u in [u], Q is in [cost/(s·x²)], R in
+    [cost/(s·u²)] and S in [cost/x²] (xᵀ S x is the optimal cost-to-go).
     """
     return _solve(A, B, Q, R, N)[1]
 
@@ -333,5 +336,8 @@ def lqr(A: Any, B: Any, Q: Any, R: Any, N: Any = None) -> tuple[jax.Array, jax.A
 
     ``B`` may be given as a vector (m = 1) and ``R`` as a scalar when m = 1. Pure, jit-, vmap- and
     grad-safe; under tracing the stabilisability check is skipped, so inspect ``E``.
+
+    Units follow the model: ``K`` maps the state's units to the input's ([u/x] per entry, e.g.
+    [Pa/m]); ``E`` is in [1/s] (rad/s for its imaginary parts); ``S`` as in :func:`care`.
     """
     return _solve(A, B, Q, R, N)

@@ -17,7 +17,8 @@ def commanded_motion(t, accel=1.0, v_cruise=9.0):
     ``v_cruise`` [m/s] at t_c = v_cruise/accel, then cruise.
 
     Returns ``(x_des, v_des)`` [m, m/s]; continuous in t, v_des has a kink at t_c (pass t_c to
-    ``simulate(jump_ts=...)``). ``t`` may be any array; negative t means the vehicle waits.
+    ``simulate(jump_ts=...)``). ``t`` [s] may be any array; negative t means the vehicle waits.
+    Source: the GA take-off manoeuvre (PAPERS.md §1c: 1 m/s² from rest to 9 m/s).
     """
     check_positive("accel", accel, unit="m/s²")
     check_positive("v_cruise", v_cruise, unit="m/s")

@@ -26,7 +26,10 @@ def wheel_force(clearance, rate, k, c, width=1e-4):
     (|F_w| < k·w·e^{−clearance/w}). The force is C^∞ in (clearance, rate), so adaptive solvers
     and reverse-mode gradients see no kink; the price is a residual force k·w·ln 2 at zero
     clearance (1.4 kN for k = 2e7 N/m, w = 0.1 mm) and a damper that may pull slightly while
-    the wheels separate (bounded by c·|rate|·σ).
+    the wheels separate (bounded by c·|rate|·σ). ``rate`` is the clearance rate [m/s].
+
+    Source: assumed — the GA paper (§5.3–5.4) starts the vehicle on its wheels but gives no wheel
+    model; a softplus-smoothed penalty spring–damper is our choice.
     """
     s = -jnp.asarray(clearance) / width
     return k * width * jax.nn.softplus(s) - c * rate * jax.nn.sigmoid(s)

@@ -205,14 +205,18 @@ def _moving_average(y: jax.Array, dx: float, pad_length: float, n_new: int) -> j
 def hermite_tangents(y: jax.Array) -> jax.Array:
     """Node tangents of the profiles' C¹ cubic Hermite interpolant for samples ``y`` (n,):
     compute them once and pass them to :func:`hermite_lookup` when the same samples are looked
-    up many times (e.g. in a vector field)."""
+    up many times (e.g. in a vector field). Returns the tangents in sample units per grid step
+    ([m] for samples in m: dy/dx·dx), shape (n,). Source: cubic Hermite with central-difference
+    slopes (module docstring, "Interpolation")."""
     return _tangents(y)
 
 
 def hermite_lookup(y: jax.Array, d: jax.Array, x0: Any, dx: Any, x: Any):
     """Value and x-derivative of the Hermite interpolant of samples ``y`` on ``x0 + j·dx`` with
     tangents ``d`` (:func:`hermite_tangents`) at ``x`` (clipped to the grid's range): the
-    interpolant of :meth:`Profile.value` / :meth:`Profile.slope`."""
+    interpolant of :meth:`Profile.value` / :meth:`Profile.slope`. With ``y`` in [m] and
+    ``x0``, ``dx``, ``x`` in [m]: ``(value [m], slope [m/m])``. Source: cubic Hermite basis
+    (module docstring, "Interpolation")."""
     j, t = _locate(x0, dx, y.shape[0], x)
     y0, y1, d0, d1 = y[j], y[j + 1], d[j], d[j + 1]
     t2 = t * t
@@ -247,16 +251,8 @@ def _sample(
 
 
 class Profile(eqx.Module):
-    r"""Guideway irregularity samples on a uniform grid ``x_j = x0 + j·dx``, ``j = 0..n−1`` [m].
-
-    Fields:
-        elevation: ``(n,)`` vertical irregularity samples, m (n >= 2).
-        alignment: ``(n,)`` lateral irregularity samples, m, or ``None``.
-        x0: grid origin, m (scalar).
-        dx: grid spacing, m (scalar, > 0).
-        omega_max: highest wavenumber the profile holds, rad/m: ``π/dx`` (the grid's Nyquist,
-            the default) or the band limit it was synthesised with. :meth:`sample` uses it for
-            its time-step check.
+    r"""Guideway irregularity samples on a uniform grid ``x_j = x0 + j·dx``, ``j = 0..n−1`` [m]
+    (fields below).
 
     Lookup (:meth:`value`, :meth:`slope`) is the C¹ cubic Hermite interpolant with
     central-difference node slopes described in the module docstring. Points outside
@@ -266,10 +262,17 @@ class Profile(eqx.Module):
     """
 
     elevation: jax.Array
+    """Vertical irregularity samples [m], shape (n,), n >= 2."""
     alignment: jax.Array | None
+    """Lateral irregularity samples [m], shape (n,), or ``None``."""
     x0: jax.Array
+    """Grid origin [m] (scalar)."""
     dx: jax.Array
+    """Grid spacing [m] (scalar, > 0)."""
     omega_max: jax.Array
+    """Highest wavenumber the profile holds [rad/m]: ``π/dx`` (the grid's Nyquist, the
+    default) or the band limit it was synthesised with; :meth:`sample` uses it for its
+    time-step check."""
 
     def __init__(
         self,
@@ -504,23 +507,24 @@ class Profile(eqx.Module):
 
 class Traverse(eqx.Module):
     r"""The irregularity under a vehicle moving at constant speed: ``t ↦ (h(x), V·h'(x))`` with
-    ``x = x_start + V·t``, for the ``args`` of a nonlinear model's ``vector_field``.
+    ``x = x_start + V·t``, for the ``args`` of a nonlinear model's ``vector_field``
+    (constructor arguments as the fields below; ``x_start`` defaults to the profile's start).
 
-    Arguments:
-        profile: the :class:`Profile` (pad-average it first with :meth:`Profile.averaged`).
-        speed: V [m/s] (may be traced: ``vmap`` over speeds).
-        x_start: position at t = 0 [m] (default the profile's start).
-        component: ``"elevation"`` or ``"alignment"``.
-
-    Calling it returns ``(value [m], rate [m/s])``. Positions beyond the profile are clipped
-    when traced (inside a solver) — size the profile for ``x_start + V·t1`` (``Profile.sample``
-    checks that span when concrete).
+    Calling it at t [s] returns ``(value [m], rate [m/s])``. Positions beyond the profile are
+    clipped when traced (inside a solver) — size the profile for ``x_start + V·t1``
+    (``Profile.sample`` checks that span when concrete). Source: the moving-vehicle mapping of
+    RIDE.md's PSD conventions (x = V·t, ω = Ω·V) on the Hermite lookup of :class:`Profile`.
     """
 
     profile: Profile
+    """Nested structure: the :class:`Profile` (pad-average it first with
+    :meth:`Profile.averaged`); units on its fields."""
     speed: jax.Array
+    """Vehicle speed V [m/s] (may be traced: ``vmap`` over speeds)."""
     x_start: jax.Array
+    """Position at t = 0 [m]."""
     component: str = eqx.field(static=True)
+    """``"elevation"`` or ``"alignment"`` (static structure)."""
 
     def __init__(self, profile, speed, x_start=None, component="elevation"):
         check_positive("speed", speed, unit="m/s")

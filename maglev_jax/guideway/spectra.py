@@ -113,7 +113,7 @@ def ga_phi_to_one_sided(phi: Any) -> jnp.ndarray:
     same factor applies to GA's spatial ``φ_r(k)`` (``G_Ω = φ_r/2π``).
 
     Args:
-        phi: PSD values in GA's φ convention (temporal: m²/(rad/s); spatial: m²/(rad/m)).
+        phi: PSD values in GA's φ convention (temporal [m²/(rad/s)]; spatial [m²/(rad/m)]).
 
     Returns:
         One-sided PSD values in the same units. Source: PAPERS.md §1a, RIDE.md.
@@ -125,7 +125,7 @@ def one_sided_to_ga_phi(G: Any) -> jnp.ndarray:
     r"""One-sided PSD → GA ``φ`` convention: ``φ = 2π·G`` (inverse of :func:`ga_phi_to_one_sided`).
 
     Args:
-        G: one-sided PSD values (temporal m²/(rad/s) or spatial m²/(rad/m)).
+        G: one-sided PSD values (temporal [m²/(rad/s)] or spatial [m²/(rad/m)]).
 
     Returns:
         PSD values in GA's convention ``σ² = (1/2π)∫₀^∞ φ dω``. Source: PAPERS.md §1a, RIDE.md.
@@ -136,8 +136,8 @@ def one_sided_to_ga_phi(G: Any) -> jnp.ndarray:
 def spatial_per_cycle(G_Omega_values: Any) -> jnp.ndarray:
     r"""One-sided spatial PSD per rad/m → per cycle/m: ``G_n(n) = 2π·G_Ω(2πn)``.
 
-    Pass the values of ``G_Ω`` evaluated at ``Ω = 2πn`` (rad/m); the result is ``G_n`` at the
-    spatial frequencies ``n`` (cycles/m), in m²/(cycle/m). Variance is preserved:
+    Pass the values of ``G_Ω`` [m²/(rad/m)] evaluated at ``Ω = 2πn`` [rad/m]; the result is
+    ``G_n`` at the spatial frequencies ``n`` [cycles/m], in [m²/(cycle/m)]. Variance is preserved:
     ``∫G_n dn = ∫G_Ω dΩ``. Source: RIDE.md.
     """
     return _as_float(G_Omega_values) * _TWO_PI
@@ -146,8 +146,8 @@ def spatial_per_cycle(G_Omega_values: Any) -> jnp.ndarray:
 def spatial_per_rad(G_n_values: Any) -> jnp.ndarray:
     r"""One-sided spatial PSD per cycle/m → per rad/m: ``G_Ω(Ω) = G_n(Ω/2π)/(2π)``.
 
-    Inverse of :func:`spatial_per_cycle`: pass ``G_n`` (m²/(cycle/m)) at ``n``; the result is
-    ``G_Ω`` (m²/(rad/m)) at ``Ω = 2πn``. Source: RIDE.md.
+    Inverse of :func:`spatial_per_cycle`: pass ``G_n`` [m²/(cycle/m)] at ``n`` [cycles/m]; the
+    result is ``G_Ω`` [m²/(rad/m)] at ``Ω = 2πn`` [rad/m]. Source: RIDE.md.
     """
     return _as_float(G_n_values) / _TWO_PI
 
@@ -155,8 +155,8 @@ def spatial_per_rad(G_n_values: Any) -> jnp.ndarray:
 def temporal_to_per_hz(G_omega_values: Any) -> jnp.ndarray:
     r"""One-sided temporal PSD per rad/s → per Hz: ``G_f(f) = 2π·G_ω(2πf)``.
 
-    Pass ``G_ω`` (units²/(rad/s)) evaluated at ``ω = 2πf``; the result is ``G_f`` (units²/Hz) at
-    ``f``. Variance is preserved. Source: RIDE.md.
+    Pass ``G_ω`` [u²/(rad/s)] (u the signal's unit) evaluated at ``ω = 2πf`` [rad/s]; the result
+    is ``G_f`` [u²/Hz] at ``f`` [Hz]. Variance is preserved. Source: RIDE.md.
     """
     return _as_float(G_omega_values) * _TWO_PI
 
@@ -164,8 +164,8 @@ def temporal_to_per_hz(G_omega_values: Any) -> jnp.ndarray:
 def per_hz_to_temporal(G_f_values: Any) -> jnp.ndarray:
     r"""One-sided temporal PSD per Hz → per rad/s: ``G_ω(ω) = G_f(ω/2π)/(2π)``.
 
-    Inverse of :func:`temporal_to_per_hz`: pass ``G_f`` (units²/Hz) at ``f``; the result is
-    ``G_ω`` (units²/(rad/s)) at ``ω = 2πf``. Source: RIDE.md.
+    Inverse of :func:`temporal_to_per_hz`: pass ``G_f`` [u²/Hz] (u the signal's unit) at ``f``
+    [Hz]; the result is ``G_ω`` [u²/(rad/s)] at ``ω = 2πf`` [rad/s]. Source: RIDE.md.
     """
     return _as_float(G_f_values) / _TWO_PI
 
@@ -174,14 +174,14 @@ def temporal(spatial_psd: Callable[[jnp.ndarray], Any], omega: Any, speed: Any) 
     r"""Temporal one-sided PSD seen at speed ``V``: ``G_ω(ω) = G_Ω(ω/V) / V``.
 
     Args:
-        spatial_psd: callable ``Ω ↦ G_Ω`` (Ω in rad/m, one-sided per rad/m), e.g.
+        spatial_psd: callable ``Ω ↦ G_Ω`` (Ω [rad/m], G_Ω one-sided [m²/(rad/m)]), e.g.
             ``functools.partial(german, level="low")``. It may return an array of any shape
             that broadcasts against ``Ω`` (e.g. stacked spectra).
-        omega: angular frequency ω in rad/s.
-        speed: vehicle speed V in m/s, > 0.
+        omega: angular frequency ω [rad/s].
+        speed: vehicle speed V [m/s], > 0.
 
     Returns:
-        ``G_ω`` in m²/(rad/s) (one-sided per rad/s). Variance is preserved:
+        ``G_ω`` [m²/(rad/s)] (one-sided per rad/s). Variance is preserved:
         ``∫_{Va}^{Vb} G_ω dω = ∫_a^b G_Ω dΩ``. Source: RIDE.md ("temporal G_ω(ω) = G_Ω(ω/V)/V").
     """
     if not callable(spatial_psd):
@@ -203,11 +203,11 @@ def power_law(omega_s: Any, A: Any) -> jnp.ndarray:
     obtained here as ``temporal(partial(power_law, A=A), ω, v)``).
 
     Args:
-        omega_s: spatial wavenumber Ω in rad/m (> 0; diverges like 1/Ω² at 0).
-        A: roughness coefficient in m·rad (= m²/(rad/m) × (rad/m)²), > 0.
+        omega_s: spatial wavenumber Ω [rad/m] (> 0; diverges like 1/Ω² at 0).
+        A: roughness coefficient [m·rad] (= m²/(rad/m) × (rad/m)²), > 0.
 
     Returns:
-        ``A/Ω²`` in m²/(rad/m), in whatever convention ``A`` was stated. This function does no
+        ``A/Ω²`` [m²/(rad/m)], in whatever convention ``A`` was stated. This function does no
         convention conversion: GA's ``A = 2σ²/L`` (PAPERS.md §1a, eq. 4) is stated in GA's φ
         convention (it is the small-ΩL limit of eq. 2 in that convention), so the one-sided GA
         power law is ``ga_phi_to_one_sided(power_law(Ω, 2σ²/L)) = σ²/(π L Ω²)``. Nagai's
@@ -229,11 +229,11 @@ def fra(omega_s: Any, track_class: int) -> jnp.ndarray:
     1.524–304.8 m (5–1000 ft), i.e. ``2π/304.8 ≈ 0.0206 ≤ Ω ≤ 2π/1.524 ≈ 4.123 rad/m``.
 
     Args:
-        omega_s: spatial wavenumber Ω in rad/m (diverges like 1/Ω² at 0).
+        omega_s: spatial wavenumber Ω [rad/m] (diverges like 1/Ω² at 0).
         track_class: FRA class, a Python ``int`` in 1..6 (static; 6 is the smoothest).
 
     Returns:
-        ``S_v`` in m²/(rad/m), one-sided (σ² = ∫₀^∞ S_v dΩ).
+        ``S_v`` [m²/(rad/m)], one-sided (σ² = ∫₀^∞ S_v dΩ).
     """
     if (
         isinstance(track_class, bool)
@@ -259,12 +259,12 @@ def german(omega_s: Any, level: str = "low", direction: str = "vertical") -> jnp
     gradient; the total variance is ``A·Ω_c²·(π/2)(1/Ω_r − 1/Ω_c)/(Ω_c² − Ω_r²)``.
 
     Args:
-        omega_s: spatial wavenumber Ω in rad/m.
+        omega_s: spatial wavenumber Ω [rad/m].
         level: ``"low"`` or ``"high"`` disturbance.
         direction: ``"vertical"`` (profile, A_v) or ``"alignment"`` (lateral, A_a).
 
     Returns:
-        ``S`` in m²/(rad/m), one-sided (σ² = ∫₀^∞ S dΩ).
+        ``S`` [m²/(rad/m)], one-sided (σ² = ∫₀^∞ S dΩ).
     """
     check_choice("level", level, ("low", "high"))
     check_choice("direction", direction, ("vertical", "alignment"))
@@ -293,13 +293,13 @@ def random_walk_modules_spatial(omega_s: Any, sigma: Any, module_length: Any) ->
     Ω → 0 (a random walk has unbounded variance) but is finite (no NaN) for every Ω > 0.
 
     Args:
-        omega_s: spatial wavenumber Ω in rad/m (> 0).
-        sigma: std of the elevation increment between adjacent joints, m (> 0). (GA calls it
+        omega_s: spatial wavenumber Ω [rad/m] (> 0).
+        sigma: std of the elevation increment between adjacent joints [m] (> 0). (GA calls it
             the random elevation error at the joints, ±3 mm.)
-        module_length: joint spacing L in m (> 0), e.g. 15 m.
+        module_length: joint spacing L [m] (> 0), e.g. 15 m.
 
     Returns:
-        ``G_Ω`` in m²/(rad/m), one-sided (σ² = ∫₀^∞ G_Ω dΩ). Source: GA Urban Maglev eq. 2,
+        ``G_Ω`` [m²/(rad/m)], one-sided (σ² = ∫₀^∞ G_Ω dΩ). Source: GA Urban Maglev eq. 2,
         PAPERS.md §1a; derivation above.
     """
     check_positive("sigma", sigma, unit="m")
@@ -329,12 +329,12 @@ def random_walk_modules(
     no NaN for tiny ω > 0; diverges like 1/ω² at ω → 0.
 
     Args:
-        omega: angular frequency ω in rad/s (> 0).
-        speed: vehicle speed V in m/s (> 0).
-        sigma: std of the joint-to-joint elevation increment, m (> 0).
-        module_length: joint spacing L in m (> 0).
-        convention: ``"one_sided"`` (default, m²/(rad/s), σ² = ∫₀^∞ G dω) or ``"ga_phi"``
-            (GA's φ, m²/(rad/s), σ² = (1/2π)∫₀^∞ φ dω).
+        omega: angular frequency ω [rad/s] (> 0).
+        speed: vehicle speed V [m/s] (> 0).
+        sigma: std of the joint-to-joint elevation increment [m] (> 0).
+        module_length: joint spacing L [m] (> 0).
+        convention: ``"one_sided"`` (default, [m²/(rad/s)], σ² = ∫₀^∞ G dω) or ``"ga_phi"``
+            (GA's φ, [m²/(rad/s)], σ² = (1/2π)∫₀^∞ φ dω).
 
     Returns:
         The temporal PSD in the requested convention.
@@ -362,12 +362,12 @@ def pad_averaging(omega: Any, speed: Any, pad_length: Any) -> jnp.ndarray:
     (rad/m) and ``speed = 1``.
 
     Args:
-        omega: angular frequency ω in rad/s.
-        speed: vehicle speed V in m/s (> 0).
-        pad_length: pad (magnet set) length L_p in m (> 0), e.g. 3.6 m.
+        omega: angular frequency ω [rad/s].
+        speed: vehicle speed V [m/s] (> 0).
+        pad_length: pad (magnet set) length L_p [m] (> 0), e.g. 3.6 m.
 
     Returns:
-        The dimensionless factor P(ω). Source: GA Urban Maglev eq. 7, PAPERS.md §1a.
+        The dimensionless factor P(ω) [-]. Source: GA Urban Maglev eq. 7, PAPERS.md §1a.
     """
     check_positive("speed", speed, unit="m/s")
     check_positive("pad_length", pad_length, unit="m")
@@ -388,10 +388,11 @@ def variance(psd: Callable[[jnp.ndarray], Any] | Any, grid: Any) -> jnp.ndarray:
             on ``grid`` (last axis of the same length as ``grid``; leading axes are batched).
             Per rad/m with a grid of Ω in rad/m, or per rad/s with a grid of ω in rad/s (or per
             Hz with a grid in Hz): the integral is over the grid's own variable.
-        grid: ascending 1-D array of at least two abscissae spanning the band.
+        grid: ascending 1-D array of at least two abscissae spanning the band ([rad/m],
+            [rad/s] or [Hz], matching the PSD).
 
     Returns:
-        σ² over the band (m² for an elevation PSD), shape of ``psd`` without its last axis.
+        σ² over the band ([m²] for an elevation PSD), shape of ``psd`` without its last axis.
         Source: RIDE.md (one-sided convention σ² = ∫₀^∞ G dΩ restricted to the band).
     """
     grid = _as_float(grid)

@@ -160,7 +160,7 @@ class EMSMagnetParams(eqx.Module):
     """Pole width in eqs. 10–11 [m] (assumed 0.030: module docstring)."""
     split_reading: str = eqx.field(static=True, default="coenergy")
     """Reading of eq. 10: ``"coenergy"`` (default, smooth, derivable from one co-energy with
-    eq. 11) or ``"printed"`` (module docstring)."""
+    eq. 11) or ``"printed"`` (module docstring). Static structure (a string, no units)."""
 
     def __check_init__(self):
         for name in ("mu0", "N", "A", "i0", "z0", "w_m"):
@@ -249,7 +249,8 @@ def linearization(p: EMSMagnetParams, i0=None, z0=None) -> dict[str, jax.Array]:
 
 def nominal_current(p: EMSMagnetParams, load, z0=None) -> jax.Array:
     r"""The current [A] whose attraction carries ``load`` [N] (≥ 0) at gap ``z0`` [m]
-    (default the params' z0): i = z0 √(load / (μ0N²A/4))."""
+    (default the params' z0): i = z0 √(load / (μ0N²A/4)), eq. 3 solved for i (EMS switch
+    paper; PAPERS.md §5)."""
     z0 = p.z0 if z0 is None else z0
     check_positive("load", load, allow_zero=True, unit="N")
     _check_gap("z0", z0)

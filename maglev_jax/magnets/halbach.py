@@ -166,7 +166,8 @@ class HalbachParams(eqx.Module):
     """Field at the lower array's magnet surface [T] (GA: 0.591 T; 0 = single array)."""
     drag_reading: str = eqx.field(static=True, default="circuit")
     """Drag thickness factor: ``"circuit"`` (e^{2k d_tr} − 1)², as the lift; ``"printed"``
-    (e^{−2k d_tr} − 1)² as printed in GA eq. 10 (module docstring)."""
+    (e^{−2k d_tr} − 1)² as printed in GA eq. 10 (module docstring). Static structure (a
+    string, no units)."""
 
     def __check_init__(self):
         for name in ("a", "A_fp", "f", "c", "d_tr", "h", "wavelength", "L", "R", "B01"):
@@ -304,7 +305,8 @@ def drag(params: HalbachParams, gap, v) -> jax.Array:
 
 def equilibrium_gap(params: HalbachParams, v, load) -> jax.Array:
     r"""Gap [m] at which the Halbach lift carries ``load`` [N] at speed ``v`` [m/s]:
-    lift(gap, v) = load, in closed form.
+    lift(gap, v) = load, in closed form (our reading of GA eqs. 9–10, PAPERS.md §1b, solved
+    for the gap).
 
     With u = e^{2ky'} and C = P (e^{2kd_tr} − 1)² e^{−2kd_tr} v²/(v² + v_t²), the lift is
     C (B01² u − B02²/u), so B01² u² − q u − B02² = 0 with q = load/C, whose positive root is

@@ -71,7 +71,8 @@ OUTPUTS = (
 
 
 class Params(eqx.Module):
-    r"""Parameters of the active two-dof suspension. Every field is a float array.
+    r"""Parameters of the active two-dof suspension (Nagai, Moran & Tanaka 1990, Tables 1–2;
+    PAPERS.md §2). Every field is a float array.
 
     Concrete values are validated (m1, m2, k1, k2, A0, Cs, Rp > 0; c1, c2 ≥ 0; all finite:
     ``ValueError`` naming the field); traced values (inside ``jit``/``grad``/``vmap``) are not.
@@ -129,18 +130,20 @@ class Params(eqx.Module):
 
 
 def mass_ratio(params: Params) -> jax.Array:
-    """Car-body to truck mass ratio m2/m1 [-]."""
+    """Car-body to truck mass ratio m2/m1 [-] (Nagai 1990 Tables 1–2: 2.52 lab, 0.66 MLU001)."""
     return params.m2 / params.m1
 
 
 def natural_frequencies_hz(params: Params) -> tuple[jax.Array, jax.Array]:
-    """Uncoupled undamped natural frequencies [Hz]: (secondary √(k2/m2)/2π, primary √(k1/m1)/2π)."""
+    """Uncoupled undamped natural frequencies [Hz]: (secondary √(k2/m2)/2π, primary √(k1/m1)/2π),
+    as Nagai 1990 Tables 1–2 list them (1.48/4.12 Hz lab, 1.50/2.05 Hz MLU001)."""
     p = params
     return jnp.sqrt(p.k2 / p.m2) / (2 * jnp.pi), jnp.sqrt(p.k1 / p.m1) / (2 * jnp.pi)
 
 
 def actuator_cutoff_hz(params: Params) -> jax.Array:
-    """Actuator cut-off frequency 1/(2π Rp Cs) [Hz]."""
+    """Actuator cut-off frequency 1/(2π Rp Cs) [Hz] of PAPERS.md §2's reading of Nagai eq. 3
+    (0.74 Hz lab, 2.54 Hz MLU001, as Tables 1–2)."""
     return 1.0 / (2 * jnp.pi * params.Rp * params.Cs)
 
 
@@ -193,7 +196,9 @@ def _matrices(p: Params):
 
 
 def state_space(params: Params) -> lti.StateSpace:
-    """The open-loop model, inputs ("u", "guideway_velocity") (module docstring)."""
+    """The open-loop model of Nagai 1990 eqs. 1–4 (PAPERS.md §2; module docstring): inputs
+    ("u", "guideway_velocity") = (valve command [Pa], ẋ0 [m/s]), states ``STATES``
+    [m, m, m/s, m/s, Pa], outputs ``OUTPUTS`` (units in the module docstring)."""
     A, B, C, D = _matrices(params)
     return lti.StateSpace(A, B, C, D, inputs=INPUTS, outputs=OUTPUTS, states=STATES)
 
@@ -203,7 +208,8 @@ def passive(params: Params) -> lti.StateSpace:
 
     The chamber still acts through Cs and Rp: with u = 0 the actuator force is
     −A0²Rp·s/(1 + Rp Cs s)·Δx2, a Maxwell element (spring A0²/Cs in series with a damper A0²Rp)
-    in parallel with k2, c2. Input ("guideway_velocity",), outputs ``OUTPUTS``.
+    in parallel with k2, c2. Input ("guideway_velocity",) ẋ0 [m/s], outputs ``OUTPUTS`` (units
+    in the module docstring).
     """
     return state_space(params).select(inputs="guideway_velocity")
 
@@ -255,9 +261,10 @@ def lqr_gain(params: Params, H, mu=1.0) -> jax.Array:
 
 
 def closed_loop(params: Params, K) -> lti.StateSpace:
-    """The closed loop with u = −K x substituted; ``K`` shaped (1, 5) or (5,).
+    """The closed loop with u = −K x substituted (Nagai 1990 eq. 5); ``K`` shaped (1, 5) or (5,),
+    in [Pa/m, Pa/m, Pa/(m/s), Pa/(m/s), Pa/Pa] over ``STATES`` (e.g. :func:`lqr_gain`).
 
-    Input ("guideway_velocity",), outputs ``OUTPUTS``.
+    Input ("guideway_velocity",) ẋ0 [m/s], outputs ``OUTPUTS``.
     """
     K = jnp.asarray(K)
     if K.shape == (5,):
@@ -292,7 +299,9 @@ def guideway_step(sys: lti.StateSpace, duration=4.0, dt=1e-3, height=1.0) -> dic
     not represented.
 
     Returns ``{"t": (n,), "truck": x1, "carbody": x2, <every output of sys>}`` with the absolute
-    displacements x1 = Δx1 + h and x2 = Δx2 + Δx1 + h [m] (both settle at h), n = duration/dt.
+    displacements x1 = Δx1 + h and x2 = Δx2 + Δx1 + h [m] (both settle at h), n = duration/dt;
+    ``duration``, ``dt`` [s], ``height`` h [m]. Source: the guideway step responses of Nagai 1990
+    (PAPERS.md §2: car-body overshoot 85 % passive).
     """
     check_positive("duration", duration, unit="s")
     check_positive("dt", dt, unit="s")

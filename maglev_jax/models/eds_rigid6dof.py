@@ -197,13 +197,15 @@ _BASES = ("frame", "carbody")
 
 def box_inertia(mass, length, width, height):
     r"""Principal inertias (I_xx, I_yy, I_zz) [kg·m²] of a uniform box of ``mass`` [kg] and
-    edges ``length`` (x), ``width`` (y), ``height`` (z) [m]: I_xx = m(w² + h²)/12, etc."""
+    edges ``length`` (x), ``width`` (y), ``height`` (z) [m]: I_xx = m(w² + h²)/12, etc. Source:
+    assumed — GA gives no inertias (PAPERS.md §1d); the uniform cuboid is our choice."""
     m, a, b, c = mass, length, width, height
     return np.array([m * (b**2 + c**2), m * (a**2 + c**2), m * (a**2 + b**2)]) / 12.0
 
 
 class Params(eqx.Module):
-    r"""Parameters of the six-dof vehicle (module docstring), SI units. Float fields are arrays
+    r"""Parameters of the six-dof vehicle (GA §5.3–5.4, PAPERS.md §1d; assumed values in the module
+    docstring and README design notes "Six-dof bodies"), SI units. Float fields are arrays
     (differentiable); ``point_fractions`` is static structure. Concrete values are validated
     (``ValueError`` naming the field), including the pad layout against the vehicle's size."""
 
@@ -262,9 +264,11 @@ class Params(eqx.Module):
     gravity: jax.Array = eqx.field(converter=as_float)
     """g [m/s²]."""
     halbach: halbach.HalbachParams
-    """The Halbach force law, whole-vehicle footprint (PAPERS.md §1b); each point takes 1/8."""
+    """Nested structure: the Halbach force law, whole-vehicle footprint (PAPERS.md §1b; units on
+    its fields); each point takes 1/8."""
     point_fractions: tuple[float, float] = eqx.field(static=True, default=(1 / 3, 2 / 3))
-    """Positions of the two force points along each pad, from its front end (GA: 1/3, 2/3)."""
+    """Positions of the two force points along each pad, from its front end, as fractions of the
+    pad length [-] (GA: 1/3, 2/3). Static structure."""
 
     def __check_init__(self):
         for name in ("m_carbody", "m_frame", "gravity", "k_wheel", "wheel_width", "thrust_a"):
@@ -376,9 +380,13 @@ class Command(eqx.Module):
     """
 
     v_cruise: jax.Array = eqx.field(converter=as_float)
+    """Cruise speed V, or the take-off's final speed [m/s]."""
     accel: jax.Array = eqx.field(converter=as_float)
+    """Take-off acceleration [m/s²] (unused in cruise)."""
     x_start: jax.Array = eqx.field(converter=as_float)
+    """Commanded position at t = 0 [m]."""
     mode: str = eqx.field(static=True, default="cruise")
+    """``"cruise"`` or ``"takeoff"`` (static structure)."""
 
     def __check_init__(self):
         check_choice("mode", self.mode, ("cruise", "takeoff"))
@@ -423,10 +431,15 @@ class Guideway(eqx.Module):
     """
 
     left: Profile
+    """Nested structure: the left rail's elevation :class:`Profile` [m]."""
     right: Profile
+    """Nested structure: the right rail's elevation :class:`Profile` [m]."""
     alignment: Profile | None
+    """Nested structure: the alignment :class:`Profile` [m] (positive to the left), or ``None``."""
     samples: tuple
+    """Cached (left, right, lateral) sample arrays [m] (lateral ``None`` without alignment)."""
     tangents: tuple
+    """Cached Hermite node tangents of ``samples`` [m] (:func:`hermite_tangents`)."""
 
     def __init__(self, left, right, alignment=None):
         for name, prof in (("left", left), ("right", right)):
@@ -486,7 +499,9 @@ def point_positions(params: Params) -> dict:
     r"""Body-axes positions [m] from the respective CG: ``magnet`` (8, 3) force points on the
     frame (order ``POINTS``), ``lsm`` (2, 3) front/rear LSM points, ``wheel`` (4, 3) wheels at
     the pad centres (order ``PADS``), ``secondary_frame`` and ``secondary_carbody`` (4, 3)
-    corner attachments (corner order as ``PADS``)."""
+    corner attachments (corner order as ``PADS``). Source: the force points at 1/3 and 2/3 of
+    each pad are GA §5.3's (PAPERS.md §1d); the rest of the layout is assumed (module
+    docstring)."""
     p = params
     frac = np.asarray(p.point_fractions)[_MAG_K]
     one8, one4 = np.ones(8), np.ones(4)
@@ -683,7 +698,8 @@ def _rhs(t, y, params, command, inputs):
 
 
 def vector_field(t, y, args):
-    r"""dy/dt for diffrax; ``y`` = ``STATES`` (24,), ``args = (params, command, guideway)``
+    r"""dy/dt for diffrax at time t [s]; ``y`` = ``STATES`` (24,) [m, rad, m/s, rad/s],
+    ``args = (params, command, guideway)``
     (module docstring). Returns NaN where a gap or LSM offset leaves its force law's range (the
     solve then fails: check ``Trajectory.ok``); for a concrete ``y`` that raises ``ValueError``
     naming ``y`` instead."""
@@ -738,6 +754,8 @@ def outputs(t, y, args) -> dict:
     - ``speed`` [m/s], ``surge_error`` x_des − x_f [m];
     - ``gap`` (8,) [m] in ``POINTS`` order, ``lsm_offset`` (2,) [m];
     - totals [N]: ``lift`` (Halbach), ``drag``, ``thrust``, ``wheel``.
+
+    Source: the force laws of the module docstring (GA eqs. 9–12, 21; PAPERS.md §1b–1d).
     """
     params, command, guideway = _unpack(args)
     y = _check_y(y)
@@ -801,6 +819,7 @@ def equilibrium(params: Params, v, x_start=0.0) -> jax.Array:
     exact for every parameter set of the model (the layout is symmetric fore–aft and left–right,
     thrust and drag act in the same plane): the accelerations vanish to rounding (tested).
     ``ValueError`` naming ``v`` for v ≤ 0 or where no gap in [0, 50 mm] carries the load.
+    Source: GA eqs. 9–10 solved for the gap (PAPERS.md §1b) and GA eq. 21's thrust.
     """
     _check_speed(v)
     return _closed_form_equilibrium(params, v, x_start)[0]
@@ -810,7 +829,8 @@ def magnetic_heave_stiffness(params: Params, v) -> jax.Array:
     r"""Linearised magnetic heave stiffness of the frame at the cruise equilibrium [N/m]:
     k_m = −∂F_lift/∂gap of the whole-vehicle Halbach law at the equilibrium gap (the LSM lift
     does not depend on the gap; the wheels are clear). The six-dof model's frame heave stiffness
-    is exactly this sum over the eight points; it is the k1 of the matched two-dof model."""
+    is exactly this sum over the eight points; it is the k1 of the matched two-dof model.
+    Source: the gap derivative of GA eqs. 9–10 (PAPERS.md §1b), by JAX autodiff."""
     _check_speed(v)
     return _closed_form_equilibrium(params, v)[1]
 
@@ -922,7 +942,8 @@ def linearize(params: Params, v) -> lti.StateSpace:
 
     The elevation *rates* enter only the wheel damper, which is 18 mm clear in cruise (its
     gradient < 1e-70): they are left out. The surge position is absolute (x_des = V t): the
-    linear model describes deviations from the steady cruise.
+    linear model describes deviations from the steady cruise. Source: first-order Taylor
+    (Jacobian) expansion of the model of PAPERS.md §1d (module docstring).
     """
     y0 = equilibrium(params, v)
     A, B, C, D = _jacobians(params, y0, Command.cruise_at(v))
@@ -930,7 +951,8 @@ def linearize(params: Params, v) -> lti.StateSpace:
 
 
 def cruise_poles(params: Params, v) -> jax.Array:
-    """Eigenvalues [1/s] of the cruise linearisation at ``v`` [m/s] (24, complex)."""
+    """Eigenvalues [1/s] of the cruise linearisation at ``v`` [m/s] (24, complex): the modal
+    stability check of GA §5.2 (Hurwitz: all Re λ < 0) on the six-dof model."""
     return lti.poles(linearize(params, v))
 
 
@@ -938,7 +960,8 @@ def modes(params: Params, v) -> list[dict]:
     r"""The cruise linearisation's modes at ``v``: one dict per oscillatory (or real) mode with
     ``hz`` (undamped |λ|/2π), ``damping_ratio`` −Re λ/|λ|, ``real`` Re λ [1/s] and ``dof`` (the
     state with the largest share of the eigenvector's mass-weighted position part), sorted by
-    frequency."""
+    frequency; ``v`` [m/s], ``hz`` [Hz], ``damping_ratio`` [-]. Source: eigen-decomposition
+    (``numpy.linalg.eig``) of :func:`linearize`'s A."""
     sys = linearize(params, v)
     lam, vec = np.linalg.eig(np.asarray(sys.A))
     p = params
@@ -969,7 +992,9 @@ def rail_responses(params: Params, v, omega, outputs=LINEAR_OUTPUTS) -> jax.Arra
     Σ_{i∈rail} H_i(jω) e^{jωx_i/V}. Multiply the output PSD by a window's
     ``guideway.spectra.pad_averaging`` factor for profiles averaged as in
     :meth:`Guideway.seen_by_pads`. Symmetric excitation (one profile under both rails): add the
-    first two columns. ω in rad/s.
+    first two columns. ``omega`` ω [rad/s], ``v`` [m/s]; entries in [output unit/m] (e.g.
+    [(m/s²)/m] for ``cabin_vert_acc``). Source: the Fourier shift theorem on :func:`linearize`'s
+    point inputs (GA eq. 1's transfer-function approach, PAPERS.md §1a).
     """
     _check_speed(v)
     sys = linearize(params, v).select(outputs=outputs)
@@ -1012,7 +1037,8 @@ def initial_state(params: Params, v, guideway=None, x_start=0.0) -> jax.Array:
     and pitch of the least-squares plane through the eight point elevations, and by the sway and
     yaw that centre the two LSM points on the alignment; the rates those give at speed v. Starts
     a rough-guideway run without the transient of a vehicle placed level on an uneven guideway.
-    ``guideway=None``: the level equilibrium."""
+    ``guideway=None``: the level equilibrium. Returns y (24,) [m, rad, m/s, rad/s]. Source:
+    assumed — our start-up choice (a least-squares rigid fit), not from the paper."""
     y = equilibrium(params, v, x_start)
     if guideway is None:
         return y
@@ -1045,7 +1071,8 @@ def cruise(params: Params, guideway, v, t1, *, x_start=None, n_save=None, saveat
     centre is at t = 0 (default: the first position with every point on every profile). The
     profiles must cover every point from x_start to x_start + V·t1 (``ValueError`` naming
     ``t1`` otherwise, when concrete). Keyword arguments go to ``simulate`` (defaults
-    rtol = 1e-7, atol = 1e-10, max_steps = 100 000; ``throw`` as there)."""
+    rtol = 1e-7, atol = 1e-10, max_steps = 100 000; ``throw`` as there). Integrated with diffrax
+    (:func:`maglev_jax.simulate.simulate`); the six-dof model of GA §5.3 (PAPERS.md §1d)."""
     _check_speed(v)
     check_positive("t1", t1, unit="s")
     extent = _extent(params)
@@ -1076,8 +1103,8 @@ def cruise(params: Params, guideway, v, t1, *, x_start=None, n_save=None, saveat
 
 
 def rest_on_wheels(params: Params, drop=1e-3) -> jax.Array:
-    """At rest, ``drop`` [m] above the wheels' contact, both bodies level (GA: "dropped slightly
-    onto the wheels at time zero")."""
+    """At rest, ``drop`` [m] above the wheels' contact, both bodies level (GA §5.3: "dropped
+    slightly onto the wheels at time zero"): y (24,) [m, rad, m/s, rad/s]."""
     check_positive("drop", drop, allow_zero=True, unit="m")
     z = params.wheel_gap - params.halbach.centred_gap + drop
     return jnp.zeros(24, dtype=jnp.result_type(float)).at[2].set(z).at[8].set(z)
@@ -1085,9 +1112,10 @@ def rest_on_wheels(params: Params, drop=1e-3) -> jax.Array:
 
 def takeoff(params: Params, t1=8.0, *, accel=1.0, v_cruise=9.0, drop=1e-3, guideway=None,
             n_save=801, **kwargs):  # fmt: skip
-    r"""Simulate the take-off (GA §5.3–5.4): from rest on the wheels, the LSM commanded to
-    accelerate at ``accel`` to ``v_cruise``; the command's kink is a jump time. Keyword
-    arguments go to ``simulate`` (defaults rtol = 1e-7, atol = 1e-10, Tsit5)."""
+    r"""Simulate the take-off (GA §5.3–5.4): from rest on the wheels (``drop`` [m] above them),
+    the LSM commanded to accelerate at ``accel`` [m/s²] to ``v_cruise`` [m/s] for ``t1`` [s];
+    the command's kink is a jump time. Keyword arguments go to ``simulate`` (defaults
+    rtol = 1e-7, atol = 1e-10, Tsit5)."""
     from ..simulate import simulate
 
     command = Command.take_off(accel, v_cruise)

@@ -61,8 +61,9 @@ STATES = ("x", "vx", "z", "vz")
 
 
 class Params(eqx.Module):
-    """Surge–heave take-off model of the GA Urban Maglev (module docstring). Float fields are
-    validated when concrete (``ValueError`` naming the field)."""
+    """Surge–heave take-off model of the GA Urban Maglev (GA §5.2–5.4, eqs. 13–21; PAPERS.md
+    §1c; module docstring). Float fields are validated when concrete (``ValueError`` naming the
+    field)."""
 
     mass: jax.Array = eqx.field(converter=as_float)
     """Vehicle mass M [kg] (16 500, GA §5.3)."""
@@ -87,7 +88,8 @@ class Params(eqx.Module):
     v_cruise: jax.Array = eqx.field(converter=as_float)
     """Commanded cruise speed [m/s] (9)."""
     magnets: halbach.HalbachParams
-    """The Halbach force law (whole-vehicle footprint)."""
+    """Nested structure: the Halbach force law (:class:`~maglev_jax.magnets.halbach.HalbachParams`,
+    whole-vehicle footprint; units on its fields)."""
 
     def __check_init__(self):
         for name in ("mass", "gravity", "k_wheel", "wheel_width", "accel", "v_cruise"):
@@ -125,29 +127,33 @@ def _forces(t, y, p: Params):
             "gap": gap}  # fmt: skip
 
 
-def vector_field(t, y, p: Params):
-    """dy/dt for y = (x, vx, z, vz) (module docstring)."""
-    f = _forces(t, y, p)
-    ax = (f["thrust"] - f["drag"]) / p.mass
-    az = (f["lift"] + f["lsm_lift"] + f["wheel"]) / p.mass - p.gravity
+def vector_field(t, y, args: Params):
+    """dy/dt for y = (x [m], vx [m/s], z [m], vz [m/s]) at time t [s], ``args`` the
+    :class:`Params`: the surge and heave equations of the module docstring (Halbach lift/drag of
+    GA eqs. 9–10, LSM thrust of GA eq. 21, PAPERS.md §1b–1c; wheel contact assumed)."""
+    f = _forces(t, y, args)
+    ax = (f["thrust"] - f["drag"]) / args.mass
+    az = (f["lift"] + f["lsm_lift"] + f["wheel"]) / args.mass - args.gravity
     return jnp.stack([y[1], ax, y[3], az])
 
 
-def outputs(t, y, p: Params) -> dict:
-    """x, z [m], vx [m/s], ax [m/s²], drag, lift (Halbach), lsm_lift, thrust, wheel [N], gap [m]."""
-    f = _forces(t, y, p)
+def outputs(t, y, args: Params) -> dict:
+    """x, z [m], vx, vz [m/s], ax [m/s²], drag, lift (Halbach), lsm_lift, thrust, wheel [N],
+    gap [m]: the forces of :func:`vector_field` (GA eqs. 9–10, 21; PAPERS.md §1b–1c)."""
+    f = _forces(t, y, args)
     return {
         "x": y[0],
         "z": y[2],
         "vx": y[1],
-        "ax": (f["thrust"] - f["drag"]) / p.mass,
+        "ax": (f["thrust"] - f["drag"]) / args.mass,
         "vz": y[3],
         **f,
     }
 
 
 def initial_state(p: Params, drop=1e-3) -> jax.Array:
-    """At rest, ``drop`` [m] above the wheels' contact (GA: "dropped slightly onto the wheels")."""
+    """At rest, ``drop`` [m] above the wheels' contact (GA §5.3: "dropped slightly onto the
+    wheels"): y = (0 [m], 0 [m/s], z0 [m], 0 [m/s])."""
     check_positive("drop", drop, allow_zero=True, unit="m")
     z0 = p.wheel_gap - p.magnets.centred_gap + drop
     return jnp.stack([0.0 * z0, 0.0 * z0, z0, 0.0 * z0])
@@ -155,14 +161,17 @@ def initial_state(p: Params, drop=1e-3) -> jax.Array:
 
 def levitated_gap(p: Params, v) -> jax.Array:
     """Upper air clearance of the levitated equilibrium at speed v [m]: Halbach lift carries
-    (1 − lsm_share)·M·g (``halbach.equilibrium_gap``)."""
+    (1 − lsm_share)·M·g (``halbach.equilibrium_gap``; GA eqs. 9–10 and the LSM's 40 % share,
+    PAPERS.md §1b). ``v`` in [m/s]."""
     return halbach.equilibrium_gap(p.magnets, v, (1.0 - p.lsm_share) * p.mass * p.gravity)
 
 
 def takeoff(p: Params, t1=15.0, n_save=3001, drop=1e-3, **kwargs) -> Trajectory:
     """Simulate the take-off from rest on the wheels (``simulate`` with the kink of the command
-    at t_c = v_cruise/accel as a jump time). Extra keyword arguments go to ``simulate``
-    (rtol, atol, throw, solver...)."""
+    at t_c = v_cruise/accel as a jump time) up to ``t1`` [s], ``drop`` [m] as in
+    :func:`initial_state`; ``n_save`` saved times (outputs in :func:`outputs`' units). The GA
+    lift-off manoeuvre (GA §5.3–5.4, Fig. 6; PAPERS.md §1c), integrated with diffrax. Extra keyword
+    arguments go to ``simulate`` (rtol, atol, throw, solver...)."""
     check_positive("t1", t1, unit="s")
     t_c = p.v_cruise / p.accel
     kw = dict(rtol=1e-8, atol=1e-10, max_steps=200_000, jump_ts=jnp.atleast_1d(t_c))
@@ -174,9 +183,11 @@ def takeoff(p: Params, t1=15.0, n_save=3001, drop=1e-3, **kwargs) -> Trajectory:
 def liftoff_time(p: Params, t1=15.0, drop=1e-3, **kwargs) -> jax.Array:
     """The lift-off time [s]: the first time after settling on the wheels that the clearance
     above the wheels' contact, gap − wheel_gap, crosses +``p.wheel_width`` upwards (the smooth
-    contact's force is then below 27 % of k·w, i.e. the wheels carry < 0.03 % of the weight),
-    located by an event in ``simulate`` (NaN if it never lifts off before t1). The solve starts
-    once the drop has settled (t = 0.5 s, well before any lift)."""
+    contact's spring force is then k·w·ln(1 + e⁻¹) ≈ 0.31 k·w: 3.1 kN, 1.9 % of the weight, for
+    the GA preset, falling about e-fold per further w), located by an event in ``simulate``
+    (NaN if it never lifts off before t1). The solve starts once the drop has settled
+    (t = 0.5 s, well before any lift). The paper's lift-off is at about 2.9 s (GA §5.4, Fig. 6;
+    PAPERS.md §1c)."""
     settle = takeoff(p, t1=0.5, n_save=2, drop=drop, **kwargs)
     y_settled = settle.ys[-1]
 
@@ -196,7 +207,8 @@ def energy_balance(traj: Trajectory, p: Params) -> dict:
     PE_g = M g z, E_drag = ∫F_drag v dt (dissipated in the track), E_wheel = −∫F_w ż dt (stored in
     and dissipated by the wheel contact) and W_lev = ∫(F_lift + F_LSM) ż dt (the work of the
     levitation forces on the heave motion). ``residual_rel`` is the mismatch relative to
-    W_thrust: a check of the integration and of the force bookkeeping at the save resolution.
+    W_thrust: a check of the integration and of the force bookkeeping at the save resolution
+    ([-]). Source: Newton's second law of the module docstring integrated against the velocities.
     """
     o = {k: np.asarray(v) for k, v in traj.outputs.items()}
     t = np.asarray(traj.ts)
@@ -222,9 +234,9 @@ def energy_balance(traj: Trajectory, p: Params) -> dict:
 
 
 def cruise_vector_field(p: Params, v0, b, gap0=None):
-    """The cruise model of GA §5.2 as ``f(t, y, args)`` on y = (v, z, ż): thrust F0 + b (v0 − v)
-    with F0 the drag at the levitated equilibrium (gap0, default :func:`levitated_gap`), no
-    position gain, wheels off."""
+    """The cruise model of GA §5.2 as ``f(t, y, args)`` on y = (v [m/s], z [m], ż [m/s]), ``args``
+    unused: thrust F0 + b (v0 − v) [N] with F0 the drag at the levitated equilibrium (gap0 [m],
+    default :func:`levitated_gap`), no position gain, wheels off. ``v0`` [m/s], ``b`` [N·s/m]."""
     gap0 = levitated_gap(p, v0) if gap0 is None else gap0
     f0 = halbach.drag(p.magnets, gap0, v0)
 

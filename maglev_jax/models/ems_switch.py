@@ -93,12 +93,18 @@ N_BOGIES = 8
 
 
 class Params(eqx.Module):
-    """Vehicle, magnets, controller and switch (module docstring for every value's source)."""
+    """Vehicle, magnets, controller and switch of the EMS switch paper (Tables 2, 4–6; PAPERS.md
+    §5); assumed values and the w_m calibration: module docstring and README design notes ("EMS
+    switch calibration")."""
 
     magnet: ems.EMSMagnetParams
+    """Nested structure: the Table 4 magnet with the calibrated w_m (units on its fields)."""
     controller: ems_control.ControllerParams
+    """Nested structure: the gap controller of ``control.ems`` (units on its fields)."""
     switch: geometry.SegmentedSwitch
+    """Nested structure: the switch's rail line (``guideway.geometry``; units on its fields)."""
     girders: girders.ModalGirders
+    """Nested structure: the switch's girder modes (Tables 5–6; units on its fields)."""
     m_cabin: jax.Array = eqx.field(converter=as_float)
     """Cabin mass [kg] (Table 2)."""
     Ixx_cabin: jax.Array = eqx.field(converter=as_float)
@@ -163,20 +169,23 @@ class Params(eqx.Module):
 
 
 class Drive(eqx.Module):
-    """How the vehicle moves and what else loads the switch.
-
-    ``front0`` [m]: the vehicle's front (front end of bogie 1, 12.2 m ahead of its centre) at
-    t = 0, along the track from the switch entry. ``speed`` [m/s] ≥ 0, constant.
-    ``shaker_amplitude`` [N], ``shaker_f0_hz``, ``shaker_rate_hz_s``: a swept sine
-    F_a sin(2π(f0 t + ½ r t²)) applied vertically and laterally at each segment centre
-    (the paper's case 1; amplitude 0 disables it).
+    """How the vehicle moves and what else loads the switch: a constant speed (the paper's case
+    2 crossings, or 0 standing) and the swept sine F_a sin(2π(f0 t + ½ r t²)) applied
+    vertically and laterally at each segment centre (the paper's case 1, F_a = 1e4 N;
+    PAPERS.md §5; amplitude 0 disables it).
     """
 
     front0: jax.Array = eqx.field(converter=as_float)
+    """The vehicle's front (front end of bogie 1, 12.2 m ahead of its centre) at t = 0, along
+    the track from the switch entry [m]."""
     speed: jax.Array = eqx.field(converter=as_float)
+    """Constant vehicle speed [m/s], ≥ 0."""
     shaker_amplitude: jax.Array = eqx.field(converter=as_float, default=0.0)
+    """Shaker force amplitude F_a [N] (0: no shaker)."""
     shaker_f0_hz: jax.Array = eqx.field(converter=as_float, default=5.0)
+    """Sweep start frequency f0 [Hz]."""
     shaker_rate_hz_s: jax.Array = eqx.field(converter=as_float, default=10.0)
+    """Sweep rate r [Hz/s]."""
 
     def __check_init__(self):
         check_positive("speed", self.speed, allow_zero=True, unit="m/s")
@@ -197,7 +206,8 @@ def _controller(p: Params) -> lti.StateSpace:
 
 def static_loads(p: Params, drive: Drive):
     """Positions [m] and downward loads [N] of the 16 magnet points of the levitated vehicle at
-    t = 0 (each carries an eighth of a bogie's share)."""
+    t = 0: each point (a left and a right magnet) carries half of ``Params.bogie_load``, so the
+    16 carry the whole vehicle (Table 2 masses; PAPERS.md §5)."""
     ib, xp = _points(p)
     s_pt = drive.front0 - VEHICLE_HALF_LENGTH + jnp.asarray(BOGIE_OFFSETS)[ib] + xp
     return s_pt, jnp.full(s_pt.shape, p.bogie_load / 2)
@@ -208,7 +218,10 @@ def initial_state(p: Params, drive: Drive, settled: bool = True) -> dict:
     bogie on the chord of its two magnet points (lateral position, yaw) and lowered with the
     girders' deflection, each cabin on the mean line of its bogies. With ``settled`` the girders
     start in their static deflection under the vehicle's weight (modal K⁻¹Ψᵀ F), so a standing
-    vehicle starts (nearly) in equilibrium; rates and controller states zero."""
+    vehicle starts (nearly) in equilibrium; rates and controller states zero. Returns the state
+    dict of the module docstring: displacements [m], angles [rad], their rates [m/s], [rad/s],
+    ``current`` [A] (:attr:`Params.nominal_current`), modal coordinates ``q`` [m] (unit modal
+    amplitude: mode shapes sin(nπx/ℓ), PAPERS.md §5, eqs. 17–21)."""
     nc = _controller(p).n_states
     z = jnp.zeros(()) + 0.0 * drive.speed
     q0 = jnp.zeros((p.girders.n_modes,)) + z
@@ -306,7 +319,10 @@ def _shaker(t, p: Params, drive: Drive):
 
 
 def vector_field(t, y, args):
-    """dy/dt of the coupled vehicle–switch model (module docstring); ``args = (params, drive)``."""
+    """dy/dt of the coupled vehicle–switch model at time t [s] (module docstring); ``args =
+    (params, drive)``; ``y`` the state dict of the module docstring ([m], [rad], [A], modal [m]
+    and rates per second). Source: EMS switch paper eqs. 3–16 (magnets, controller) and
+    eqs. 17–21 (modal girders), PAPERS.md §5; the reduced bodies are ours."""
     p, drive = args
     k, F_z, F_lat = _forces(t, y, p, drive)
     ib, xp = k["ib"], k["xp"]
@@ -351,7 +367,9 @@ def outputs(t, y, args) -> dict:
     (the larger |Δy| of its front and rear points, signed) [m], ``lateral_offset_front`` [m],
     ``lateral_offsets`` (8, 2) front and rear [m],
     ``current`` [A]; the switch's ``deflection_vertical`` / ``deflection_lateral`` at each
-    segment centre [m] and the modal coordinates ``q``."""
+    segment centre [m] and the modal coordinates ``q`` [m]. Source: the paper's measured
+    quantities (PAPERS.md §5: vertical gap around 8 mm, lateral gap change, switch
+    deflection)."""
     p, drive = args
     k = _kinematics(t, y, p, drive)
     gap_b = jax.ops.segment_sum(k["gap"], k["ib"], num_segments=N_BOGIES) / 2.0
@@ -372,14 +390,17 @@ def outputs(t, y, args) -> dict:
 
 def contact_margin(t, y, args):
     """min over all magnet points of (gap − 1 mm, 13.5 mm − |Δy|) [m]: < 0 means magnet–rail
-    contact (a ``simulate`` event function)."""
+    contact (a ``simulate`` event function). Source: the 13.5 mm lateral contact limit of
+    PAPERS.md §5; the 1 mm vertical margin is assumed."""
     p, drive = args
     k = _kinematics(t, y, p, drive)
     return jnp.minimum(jnp.min(k["gap"] - 1e-3), jnp.min(13.5e-3 - jnp.abs(k["dy"])))
 
 
 def stand(p: Params, drive: Drive, t1, n_save, **kwargs):
-    """The standing vehicle (speed 0) over ``t1`` [s], e.g. under the case-1 shaker."""
+    """The standing vehicle (speed 0) over ``t1`` [s], e.g. under the case-1 shaker (PAPERS.md
+    §5), integrated with diffrax (``simulate``) from :func:`initial_state`; ``n_save`` saved
+    times, outputs of :func:`outputs`."""
     kw = dict(rtol=1e-6, atol=1e-9, max_steps=400_000)
     kw.update(kwargs)
     return simulate(vector_field, initial_state(p, drive), t1, args=(p, drive), n_save=n_save,
@@ -388,7 +409,8 @@ def stand(p: Params, drive: Drive, t1, n_save, **kwargs):
 
 def cross(p: Params, speed, n_save=801, lead=3.0, **kwargs):
     """A crossing at constant ``speed`` [m/s] > 0: the front starts ``lead`` [m] before the
-    switch entry and the run ends when the rear has left it."""
+    switch entry and the run ends when the rear has left it (the paper's case 2, 5–25 km/h;
+    PAPERS.md §5), integrated with diffrax (``simulate``)."""
     check_positive("speed", speed, unit="m/s")  # skipped for traced speeds (vmap)
     drive = Drive(front0=-lead, speed=speed)
     t1 = (lead + 2 * VEHICLE_HALF_LENGTH + p.switch.length + 1.0) / drive.speed

@@ -62,7 +62,8 @@ _GA_CARBODY_MASS = {"empty": 9500.0, "half": 13000.0, "full": 16500.0}
 
 
 class Params(eqx.Module):
-    r"""Parameters of the two-dof heave model. Every field is a float array (differentiable).
+    r"""Parameters of the two-dof heave model (GA Urban Maglev eqs. 5, 8; PAPERS.md §1a). Every
+    field is a float array (differentiable).
 
     Concrete values are validated (masses and stiffnesses > 0, dampings ≥ 0, all finite:
     ``ValueError`` naming the field); traced values (inside ``jit``/``grad``/``vmap``) are not.
@@ -123,7 +124,9 @@ class Params(eqx.Module):
 
 
 def state_space(params: Params) -> lti.StateSpace:
-    r"""The linear model as an :class:`lti.StateSpace` (states, inputs, outputs: module docstring).
+    r"""The linear model as an :class:`lti.StateSpace` (GA eqs. 5, 8; PAPERS.md §1a): states
+    (z1, z2, ż1, ż2) [m, m, m/s, m/s], inputs (r [m], ṙ [m/s]), outputs ``carbody_acc`` [m/s²],
+    ``carbody_disp``, ``gap``, ``stroke`` [m] (module docstring).
 
     .. math::
 

@@ -147,7 +147,8 @@ def weighting(f_hz: Any, name: str, *, variant: str | None = None) -> jnp.ndarra
 
 
 def weighting_magnitude(f_hz: Any, name: str, *, variant: str | None = None) -> jnp.ndarray:
-    r"""Magnitude :math:`|W(j2\pi f)|` of :func:`weighting` (same arguments; f in Hz)."""
+    r"""Magnitude :math:`|W(j2\pi f)|` [-] of :func:`weighting` (same arguments; ``f_hz`` [Hz]):
+    the ISO 2631-1:1997 / ISO 8041 weighting cascade of RIDE.md (Wb: ISO 2631-4 or EN 12299)."""
     return jnp.abs(weighting(f_hz, name, variant=variant))
 
 
@@ -172,13 +173,13 @@ def weighted_rms(
     (ISO 2631-1:1997 eq. 1 in the frequency domain; trapezoid rule on the given grid).
 
     Args:
-        f_hz: 1-D strictly ascending frequency grid, Hz (> 0).
-        acc_psd_hz: one-sided acceleration PSD per Hz on ``f_hz``, (m/s²)²/Hz, shaped
+        f_hz: 1-D strictly ascending frequency grid [Hz] (> 0).
+        acc_psd_hz: one-sided acceleration PSD per Hz on ``f_hz`` [(m/s²)²/Hz], shaped
             ``(..., n_f)``.
         name, variant: the weighting, see :func:`weighting`.
 
     Returns:
-        :math:`a_w` in m/s², shaped ``(...,)``.
+        :math:`a_w` [m/s²], shaped ``(...,)``.
     """
     f, g = check_psd_grid_hz(f_hz, acc_psd_hz)
     w = weighting(f, name, variant=variant)
@@ -302,7 +303,10 @@ def comfort_label(a_w: float) -> str:
     threshold takes the harsher phrase). See :data:`COMFORT_SCALE`.
 
     Args:
-        a_w: weighted RMS acceleration, m/s² (a concrete number >= 0, not a traced value).
+        a_w: weighted RMS acceleration [m/s²] (a concrete number >= 0, not a traced value).
+
+    Returns:
+        the phrase (a ``str``, no physical units).
     """
     if not is_concrete(a_w):
         raise TypeError("a_w must be a concrete number (comfort_label returns a str); got a tracer")
@@ -323,12 +327,12 @@ def vibration_total(
     k_z^2 a_{wz}^2}` (ISO 2631-1:1997 eq. 9).
 
     Args:
-        a_wx, a_wy, a_wz: weighted RMS accelerations along x, y, z, m/s² (broadcastable).
-        k: multiplying factors; the default (1.4, 1.4, 1) is for a seated person's floor
+        a_wx, a_wy, a_wz: weighted RMS accelerations along x, y, z [m/s²] (broadcastable).
+        k: multiplying factors [-]; the default (1.4, 1.4, 1) is for a seated person's floor
             vibration in comfort assessment (RIDE.md). Must be >= 0.
 
     Returns:
-        :math:`a_v` in m/s².
+        :math:`a_v` [m/s²].
     """
     if len(k) != 3:
         raise ValueError(f"k must be three factors (k_x, k_y, k_z); got {k!r}")

@@ -50,10 +50,10 @@ class Bands(NamedTuple):
     ``upper_hz / lower_hz`` = :math:`10^{0.1}` (one tenth of a decade).
 
     Attributes:
-        nominal_hz: ISO 266 nominal labels in Hz (0.5, 0.63, 0.8, 1, 1.25, ..., 63, 80, 100, ...).
-        center_hz: exact centres :math:`10^{n/10}` in Hz (numpy float array).
-        lower_hz: lower band edges in Hz (numpy float array).
-        upper_hz: upper band edges in Hz (numpy float array).
+        nominal_hz: ISO 266 nominal labels [Hz] (0.5, 0.63, 0.8, 1, 1.25, ..., 63, 80, 100, ...).
+        center_hz: exact centres :math:`10^{n/10}` [Hz] (numpy float array).
+        lower_hz: lower band edges [Hz] (numpy float array).
+        upper_hz: upper band edges [Hz] (numpy float array).
     """
 
     nominal_hz: tuple[float, ...]
@@ -193,15 +193,15 @@ def band_rms(omega: Any, psd: Any, bands: Any) -> jnp.ndarray:
     ``omega``; mean squares of contiguous bands add up to the trapezoid integral over their span.
 
     Args:
-        omega: 1-D strictly ascending angular-frequency grid, rad/s; it must cover every band
+        omega: 1-D strictly ascending angular-frequency grid [rad/s]; it must cover every band
             edge :math:`2\pi f` (checked when concrete).
-        psd: one-sided PSD per rad/s on ``omega``, shaped ``(..., n_omega)``, in (unit)²/(rad/s)
-            (e.g. (m/s²)²/(rad/s) for acceleration).
+        psd: one-sided PSD per rad/s on ``omega``, shaped ``(..., n_omega)``, in [u²/(rad/s)]
+            for a signal in [u] (e.g. [(m/s²)²/(rad/s)] for acceleration).
         bands: a :class:`Bands` from :func:`third_octave_bands`, or a ``(lower_hz, upper_hz)``
-            pair of 1-D arrays of band edges in Hz.
+            pair of 1-D arrays of band edges [Hz].
 
     Returns:
-        band RMS values shaped ``(..., n_bands)``, in the unit of the PSD's square root.
+        band RMS values [u] (e.g. [m/s²] for an acceleration PSD), shaped ``(..., n_bands)``.
     """
     omega, psd = jnp.asarray(omega), jnp.asarray(psd)
     _check_grid(omega, psd)
@@ -226,11 +226,11 @@ def rms(omega: Any, psd: Any) -> jnp.ndarray:
     r"""RMS value :math:`\sqrt{\int G(\omega)\,d\omega}` over the grid (trapezoid rule).
 
     Args:
-        omega: 1-D strictly ascending angular-frequency grid, rad/s.
-        psd: one-sided PSD per rad/s on ``omega``, shaped ``(..., n_omega)``.
+        omega: 1-D strictly ascending angular-frequency grid [rad/s].
+        psd: one-sided PSD per rad/s on ``omega`` [u²/(rad/s)], shaped ``(..., n_omega)``.
 
     Returns:
-        RMS shaped ``(...,)`` (source: RIDE.md, "PSD conventions").
+        RMS [u] shaped ``(...,)`` (source: RIDE.md, "PSD conventions").
     """
     omega, psd = jnp.asarray(omega), jnp.asarray(psd)
     _check_grid(omega, psd)
@@ -316,12 +316,13 @@ def psd_per_hz(psd_omega: Any) -> jnp.ndarray:
     r"""Convert a one-sided PSD per rad/s to per Hz: :math:`G_f(f) = 2\pi\,G_\omega(2\pi f)`.
 
     The values are rescaled only; the caller evaluates both on matching grids
-    (:math:`f = \omega/2\pi`). Source: RIDE.md, "PSD conventions".
+    (:math:`f = \omega/2\pi`): [u²/(rad/s)] in, [u²/Hz] out. Source: RIDE.md, "PSD conventions".
     """
     return 2.0 * jnp.pi * jnp.asarray(psd_omega)
 
 
 def psd_per_rad_s(psd_hz: Any) -> jnp.ndarray:
     r"""Convert a one-sided PSD per Hz to per rad/s: :math:`G_\omega(\omega) = G_f(\omega/2\pi)
-    / 2\pi`. Inverse of :func:`psd_per_hz`. Source: RIDE.md, "PSD conventions"."""
+    / 2\pi`: [u²/Hz] in, [u²/(rad/s)] out. Inverse of :func:`psd_per_hz`. Source: RIDE.md, "PSD
+    conventions"."""
     return jnp.asarray(psd_hz) / (2.0 * jnp.pi)

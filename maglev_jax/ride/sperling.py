@@ -101,7 +101,10 @@ def rating_label(wz: float) -> str:
     is "not fit to run". See :data:`RATING_SCALE`.
 
     Args:
-        wz: Sperling index (a concrete number >= 0, not a traced value).
+        wz: Sperling index Wz, dimensionless (a concrete number >= 0, not a traced value).
+
+    Returns:
+        the phrase (a ``str``, no physical units).
     """
     if not is_concrete(wz):
         raise TypeError("wz must be a concrete number (rating_label returns a str); got a tracer")
