@@ -564,7 +564,9 @@ def minimize(
     f_scale = abs(loss0) if loss0 != 0 else 1.0
     g_scale = np.ones((0,))
     if n_g:
-        jac = np.asarray(jax.jacfwd(lambda x: gvec(build(x, dyn)))(x_start)).reshape(n_g, -1)
+        # reverse mode, as for the loss: constraints through diffrax's default (reverse-only)
+        # adjoint differentiate too
+        jac = np.asarray(jax.jacrev(lambda x: gvec(build(x, dyn)))(x_start)).reshape(n_g, -1)
         sens = np.max(np.abs(jac * np.asarray([t.natural_scale() for t in tfs])), axis=1)
         g_scale = np.where(np.isfinite(sens) & (sens > 0), sens, 1.0)
     g_scale_j = jnp.asarray(g_scale, dtype=dtype)
