@@ -312,3 +312,108 @@ def test_preset_option_and_overrides():
         gi.ModalGirders.korea_switch(long_lateral_2nd="table5")
     stiff = gi.ModalGirders.korea_switch(modal_damping=np.zeros(8))
     np.testing.assert_array_equal(gi.damping_ratios(stiff), 0.0)
+
+
+# Rigid girders on bearings (Transrapid, PAPERS.md §3) --------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def rigid():
+    return gi.RigidGirders.transrapid()
+
+
+def rigid_state_matrix(g):
+    """State matrix of one girder's (z, β, ż, β̇) from rigid_accelerations (autodiff)."""
+
+    def f(x):
+        zdd, bdd = gi.rigid_accelerations(g, x[0:1], x[1:2], x[2:3], x[3:4], 0.0, 0.0)
+        return jnp.concatenate([x[2:], zdd, bdd])
+
+    return np.asarray(jax.jacfwd(f)(jnp.zeros(4)))
+
+
+def test_rigid_bearing_stiffness_from_40um(rigid):
+    """PAPERS.md §3: the bearings compress 40 µm under the full vehicle load (3 magnets of the
+    60 t middle section on a girder); a centred static load of that size gives exactly 40 µm."""
+    load = 3 * 7500.0 * 9.81
+    k = gi.bearing_stiffness_from_compression(load, 40e-6)
+    np.testing.assert_allclose(k, load / 80e-6, rtol=1e-15)
+    np.testing.assert_allclose(rigid.bearing_stiffness, k, rtol=1e-15)
+    z = -load / (2 * float(k))  # static heave under the centred load
+    zdd, bdd = gi.rigid_accelerations(rigid, jnp.full(3, z), jnp.zeros(3), jnp.zeros(3),
+                                      jnp.zeros(3), jnp.full(3, load), jnp.zeros(3))  # fmt: skip
+    np.testing.assert_allclose(zdd, 0.0, atol=1e-9)
+    np.testing.assert_allclose(bdd, 0.0, atol=1e-12)
+    w = gi.rigid_bearing_deflections(rigid, jnp.full(3, z), jnp.zeros(3))
+    np.testing.assert_allclose(w, -40e-6, rtol=1e-12)
+    fb = gi.rigid_bearing_forces(rigid, jnp.full(3, z), jnp.zeros(3), jnp.zeros(3), jnp.zeros(3))
+    np.testing.assert_allclose(fb.sum(1), rigid.mass * rigid.gravity + load, rtol=1e-14)
+
+
+def test_rigid_eigenfrequencies_match_closed_form_and_paper(rigid):
+    """Undamped: the eigenvalues of the state matrix are ±j√(2k/m), ±j√(2ka²/I): 63 and 100 Hz
+    (PAPERS.md §3)."""
+    undamped = gi.RigidGirders.transrapid(damping_ratio=0.0, n_girders=1)
+    lam = np.linalg.eigvals(rigid_state_matrix(undamped))
+    f = np.sort(np.abs(lam.imag))[::2] / (2 * math.pi)
+    k, m, I, a = 2.7590625e9, 35e3, 35e3 * 9.3**2 / 12, 4.25
+    closed = np.array([math.sqrt(2 * k / m), math.sqrt(2 * k * a * a / I)]) / (2 * math.pi)
+    np.testing.assert_allclose(f, closed, rtol=1e-10)
+    np.testing.assert_allclose(gi.rigid_natural_frequencies_hz(rigid), closed, rtol=1e-12)
+    np.testing.assert_allclose(closed, [63.0, 100.0], rtol=0.01)
+    np.testing.assert_allclose(np.abs(lam.real), 0.0, atol=1e-9)
+    # 5 % of critical in heave; the pitch mode gets a/r_g times that
+    lam_d = np.linalg.eigvals(rigid_state_matrix(gi.RigidGirders.transrapid(n_girders=1)))
+    zeta = np.sort(-lam_d.real / np.abs(lam_d))[::2]
+    np.testing.assert_allclose(zeta, [0.05, 0.05 * 4.25 / (9.3 / math.sqrt(12))], rtol=1e-9)
+
+
+def test_free_undamped_girder_conserves_energy():
+    """Released from rest (heave and pitch offset), no load, no damping: energy constant and
+    the motion the closed-form cosines."""
+    from maglev_jax.simulate import simulate
+
+    g = gi.RigidGirders.transrapid(damping_ratio=0.0, n_girders=1)
+    z0, b0 = 2e-5, -3e-6
+
+    def f(t, y, args):
+        zdd, bdd = gi.rigid_accelerations(g, y[0:1], y[1:2], y[2:3], y[3:4], 0.0, 0.0)
+        return jnp.concatenate([y[2:], zdd, bdd])
+
+    tr = simulate(f, jnp.array([z0, b0, 0.0, 0.0]), 0.5, n_save=2001, rtol=1e-11, atol=1e-18,
+                  max_steps=400_000)  # fmt: skip
+    y = np.asarray(tr.ys)
+    E = np.asarray(gi.rigid_energy(g, y[:, 0:1], y[:, 1:2], y[:, 2:3], y[:, 3:4]))[:, 0]
+    assert np.max(np.abs(E / E[0] - 1.0)) < 1e-7
+    wz, wb = 2 * math.pi * np.asarray(gi.rigid_natural_frequencies_hz(g))
+    t = np.asarray(tr.ts)
+    np.testing.assert_allclose(y[:, 0], z0 * np.cos(wz * t), atol=1e-7 * z0)
+    np.testing.assert_allclose(y[:, 1], b0 * np.cos(wb * t), atol=1e-7 * abs(b0))
+
+
+def test_foundation_loads_statics(rigid):
+    """A foundation takes the front bearing of the girder behind and the rear bearing of the
+    girder ahead; its torque e·(ahead − behind) is positive when the girder ahead is loaded."""
+    fb = np.array([[1.0, 2.0], [3.0, 4.0], [5.0, 6.0]]) * 1e5
+    force, torque = gi.foundation_loads(rigid, fb)
+    np.testing.assert_allclose(force, [2e5 + 3e5, 4e5 + 5e5])
+    e = 9.3 / 2 - 4.25
+    np.testing.assert_allclose(torque, [e * 1e5, e * 1e5])
+    x = np.asarray(rigid.bearing_positions())
+    np.testing.assert_allclose(x[1, 0] - 9.3, e, rtol=1e-12)
+    np.testing.assert_allclose(rigid.joint_positions(), [0.0, 9.3, 18.6, 27.9])
+
+
+def test_rigid_bad_input_fails_clearly():
+    with pytest.raises(ValueError, match="bearing_stiffness"):
+        gi.RigidGirders.transrapid(bearing_stiffness=0.0)
+    with pytest.raises(ValueError, match="bearing_stiffness"):
+        gi.RigidGirders.transrapid(bearing_stiffness=-1e9)
+    with pytest.raises(ValueError, match="bearing_damping"):
+        gi.RigidGirders.transrapid(bearing_damping=-1.0)
+    with pytest.raises(ValueError, match="bearing_offset"):
+        gi.RigidGirders.transrapid(bearing_offset=5.0)
+    with pytest.raises(ValueError, match="n_girders"):
+        gi.RigidGirders.transrapid(n_girders=0)
+    with pytest.raises(ValueError, match="compression"):
+        gi.bearing_stiffness_from_compression(1e5, 0.0)

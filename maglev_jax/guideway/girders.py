@@ -1,5 +1,10 @@
-r"""Flexible girders by mode superposition: the elastic segmented switch of PAPERS.md §5
-(EMS segmented-switch paper, §2.4, eqs. 17–21, Tables 5–6).
+r"""Guideway girders: flexible girders by mode superposition (the elastic segmented switch of
+PAPERS.md §5, EMS segmented-switch paper, §2.4, eqs. 17–21, Tables 5–6), and rigid girders on
+spring–damper bearings (the Transrapid guideway of PAPERS.md §3, Hägele & Dignath 2008 §2.2.2),
+see :class:`RigidGirders` below.
+
+Modal (flexible) girders
+------------------------
 
 The girder displacement field (vertical ``w`` or lateral ``v`` of the neutral axis) at the
 position ``x`` [m] along the switch is a sum of modes with modal coordinates ``q`` [m]:
@@ -35,6 +40,31 @@ deflection as −1.7 mm).
 :func:`mode_shapes` returns all ``n_modes`` columns for one direction, those of the other
 direction being zero, so the generalized forces of vertical and lateral loads simply add:
 ``Q = Ψ_vᵀ F_v + Ψ_lᵀ F_l`` (the paper's combined Ψ of eq. 21).
+
+Rigid girders on bearings (Transrapid, PAPERS.md §3)
+----------------------------------------------------
+:class:`RigidGirders`: ``n_girders`` identical rigid girders of length ℓ end to end from
+``start`` (joints ``x_j = start + j·ℓ``), each with heave z and pitch β (the paper's eq. 2
+y_FW = [z_FW, β]), about the equilibrium under its own weight. Axis z *up*; the girder surface
+is ``w(x) = z + β (x − x_c)`` (x_c the girder centre, β > 0 lifts the forward end). Each end
+rests on one spring–damper bearing (the paper's two elastomer plates of that end combined: a
+2-D model) at ``x_c ∓ a``, a = ``bearing_offset``:
+
+.. math::
+
+    m\ddot z = −F − \sum_b (k w_b + d \dot w_b),\qquad
+    I\ddot β = −M − \sum_b (x_b − x_c)(k w_b + d \dot w_b),\qquad w_b = z + β(x_b − x_c)
+
+with F [N] the downward load on the girder and M [N·m] = Σ F_i (x_i − x_c) its moment about the
+centre (positive when the load lies ahead of the centre). Undamped eigenfrequencies (the two
+dofs decouple): ``f_z = √(2k/m)/2π`` and ``f_β = √(2k a²/I)/2π`` (:func:`rigid_natural_
+frequencies_hz`). The bearing (compressive) force on the foundation is
+``m g/2 − k w_b − d ẇ_b`` (:func:`rigid_bearing_forces`). Two girders stand on each foundation
+(the pier at an internal joint carries the front bearing of the girder behind and the rear
+bearing of the girder ahead): :func:`foundation_loads` gives the foundation force (their sum)
+and torque (their moment about the joint). The half-infinite guideway beyond the first and last
+joint is fixed (no dofs; the vehicle model just puts no load on dynamic girders there), so only
+the ``n_girders − 1`` internal foundations are computed.
 """
 
 from __future__ import annotations
@@ -47,7 +77,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from maglev_jax._checks import as_float, check_choice, check_positive
+from maglev_jax._checks import as_float, check_choice, check_positive, is_concrete
 
 __all__ = [
     "DIRECTIONS",
@@ -59,6 +89,14 @@ __all__ = [
     "modal_vector_field",
     "deflection",
     "static_deflection",
+    "RigidGirders",
+    "bearing_stiffness_from_compression",
+    "rigid_natural_frequencies_hz",
+    "rigid_bearing_deflections",
+    "rigid_bearing_forces",
+    "rigid_accelerations",
+    "rigid_energy",
+    "foundation_loads",
 ]
 
 DIRECTIONS = ("vertical", "lateral")
@@ -82,7 +120,8 @@ def _is_int(v) -> bool:
 class ModalGirders(eqx.Module):
     r"""Modal model of flexible girder segments (PAPERS.md §5, eqs. 17–21). Per mode j: the
     segment it lives on, its direction, its half-wave number n (shape ``sin(nπξ/ℓ)``), and its
-    modal mass, stiffness and damping (diagonal M̂, K̂, Ĉ).
+    modal mass, stiffness and damping (diagonal M̂, K̂, Ĉ). Units: lengths [m], masses [kg],
+    stiffness [N/m], damping [N·s/m]. Source: PAPERS.md §5 (EMS switch paper Tables 5–6).
 
     Concrete values are validated (``ValueError`` naming the field): segment lengths and modal
     masses and stiffnesses finite and > 0, damping finite and >= 0, per-mode arrays of shape
@@ -213,12 +252,14 @@ class ModalGirders(eqx.Module):
 
 
 def natural_frequencies_hz(g: ModalGirders) -> jax.Array:
-    r"""Undamped modal frequencies √(k̂/m̂)/2π [Hz], shape (n_modes,)."""
+    r"""Undamped modal frequencies √(k̂/m̂)/2π [Hz], shape (n_modes,). Source: PAPERS.md §5
+    (EMS switch paper eq. 19, Table 5)."""
     return jnp.sqrt(g.modal_stiffness / g.modal_mass) / (2 * math.pi)
 
 
 def damping_ratios(g: ModalGirders) -> jax.Array:
-    r"""Modal damping ratios ζ = ĉ/(2√(k̂ m̂)) [-], shape (n_modes,)."""
+    r"""Modal damping ratios ζ = ĉ/(2√(k̂ m̂)) [-], shape (n_modes,). Source: PAPERS.md §5
+    (EMS switch paper eq. 19, Table 6)."""
     return g.modal_damping / (2 * jnp.sqrt(g.modal_stiffness * g.modal_mass))
 
 
@@ -230,7 +271,8 @@ def mode_shapes(g: ModalGirders, x, direction: str) -> jax.Array:
     Column j is ``sin(n_j π (x − a_j)/ℓ_j)`` for ``a_j < x < a_j + ℓ_j`` and exactly 0 at and
     beyond the supports, or everywhere if mode j has the other direction. ``x`` [m] is the
     position along the switch from its entry; differentiable in x (and in the segment
-    lengths) inside the segments.
+    lengths) inside the segments. Source: PAPERS.md §5 (simply supported beam shapes, EMS
+    switch paper eqs. 17–18).
     """
     check_choice("direction", direction, DIRECTIONS)
     x = as_float(x)
@@ -249,7 +291,7 @@ def mode_shapes(g: ModalGirders, x, direction: str) -> jax.Array:
 def modal_forces(g: ModalGirders, x, forces, direction: str) -> jax.Array:
     r"""Generalized (modal) forces ``Q = Ψ(x)ᵀ F`` [N], shape (n_modes,), of point loads
     ``forces`` [N] acting in ``direction`` at the positions ``x`` [m] (same shape as ``forces``;
-    all of its axes are summed)."""
+    all of its axes are summed). Source: PAPERS.md §5 (EMS switch paper eq. 19)."""
     x = as_float(x)
     forces = as_float(forces)
     if forces.shape != x.shape:
@@ -264,7 +306,8 @@ def modal_forces(g: ModalGirders, x, forces, direction: str) -> jax.Array:
 def modal_vector_field(g: ModalGirders, q, qdot, generalized_force) -> jax.Array:
     r"""Modal accelerations ``q̈ = M̂⁻¹(Q − Ĉ q̇ − K̂ q)`` [m/s²] (eq. 19, diagonal), for modal
     displacements ``q`` [m], velocities ``qdot`` [m/s] and generalized forces
-    ``generalized_force`` [N], each of shape (..., n_modes)."""
+    ``generalized_force`` [N], each of shape (..., n_modes). Source: PAPERS.md §5 (EMS switch
+    paper eq. 19)."""
     q, qdot, force = as_float(q), as_float(qdot), as_float(generalized_force)
     return (force - g.modal_damping * qdot - g.modal_stiffness * q) / g.modal_mass
 
@@ -272,7 +315,8 @@ def modal_vector_field(g: ModalGirders, q, qdot, generalized_force) -> jax.Array
 @functools.partial(jax.jit, static_argnames=("direction",))
 def deflection(g: ModalGirders, q, x, direction: str) -> jax.Array:
     r"""Girder deflection ``Ψ(x) q`` [m] in ``direction`` at positions ``x`` [m] (shape of x)
-    for modal coordinates ``q`` [m], shape (n_modes,)."""
+    for modal coordinates ``q`` [m], shape (n_modes,). Source: PAPERS.md §5 (EMS switch paper
+    eq. 18)."""
     return mode_shapes(g, x, direction) @ as_float(q)
 
 
@@ -287,3 +331,194 @@ def static_deflection(g: ModalGirders, x_load, forces, x_eval, direction: str) -
     """
     q = modal_forces(g, x_load, forces, direction) / g.modal_stiffness
     return deflection(g, q, x_eval, direction)
+
+
+# --------------------------------------------------------------------------------------------
+# Rigid girders on spring–damper bearings (PAPERS.md §3)
+# --------------------------------------------------------------------------------------------
+
+# The load that compresses the Transrapid girder's bearings by 40 µm (PAPERS.md §3, "fully
+# loaded by the vehicle"): the middle section (60 t on eight magnet lengths, assumed, see
+# models.transrapid_vertical) fully covering a 9.3 m girder = three 7.5 t magnet loads [N].
+TRANSRAPID_FULL_LOAD = 3 * 7500.0 * 9.81
+TRANSRAPID_COMPRESSION = 40e-6  # [m], PAPERS.md §3
+# pitch/heave frequency ratio of PAPERS.md §3 (100 Hz / 63 Hz) fixes the bearing offset a:
+# f_β/f_z = a/r_g with r_g = √(I/m) = ℓ/√12 for a uniform girder: a = 4.25 m (4.248 m exactly).
+TRANSRAPID_BEARING_OFFSET = 4.25
+
+
+def bearing_stiffness_from_compression(load, compression) -> jax.Array:
+    r"""Stiffness per girder end [N/m] of two equal end bearings that compress by
+    ``compression`` [m] under a centred ``load`` [N] on the girder: k = load / (2·compression).
+
+    Source: PAPERS.md §3 (paper §2.2.2: the elastomer plates compress about 40 µm under the
+    full vehicle load)."""
+    check_positive("load", load, unit="N")
+    check_positive("compression", compression, unit="m")
+    return as_float(load) / (2.0 * as_float(compression))
+
+
+class RigidGirders(eqx.Module):
+    r"""Rigid girders (heave, pitch) on a spring–damper bearing at each end (module docstring,
+    "Rigid girders on bearings"). Source: PAPERS.md §3 (Hägele & Dignath 2008 §2.2.2).
+    Lengths [m], mass [kg], inertia [kg·m²], stiffness [N/m], damping [N·s/m].
+
+    Concrete values are validated (``ValueError`` naming the field and the allowed range):
+    length, mass, inertia, bearing stiffness and gravity finite and > 0, damping finite and
+    ≥ 0, ``bearing_offset`` in (0, length/2], ``n_girders`` an integer ≥ 1.
+
+    Fields:
+    """
+
+    length: jax.Array = eqx.field(converter=as_float)
+    """Girder length ℓ [m] (PAPERS.md §3: 9.3 m)."""
+    mass: jax.Array = eqx.field(converter=as_float)
+    """Girder mass m [kg] (PAPERS.md §3: about 35 t)."""
+    pitch_inertia: jax.Array = eqx.field(converter=as_float)
+    """Pitch inertia I about the girder centre [kg·m²] (assumed: uniform girder, m ℓ²/12)."""
+    bearing_offset: jax.Array = eqx.field(converter=as_float)
+    """Distance a of each end bearing from the girder centre [m] (assumed: 4.25 m, chosen so
+    that the pitch/heave frequency ratio is 100/63, PAPERS.md §3)."""
+    bearing_stiffness: jax.Array = eqx.field(converter=as_float)
+    """Stiffness k of one girder end's bearing (its two plates combined) [N/m] (derived: 40 µm
+    compression under the full vehicle load, PAPERS.md §3)."""
+    bearing_damping: jax.Array = eqx.field(converter=as_float)
+    """Viscous damping d of one end's bearing [N·s/m] (assumed: 5 % of critical in heave, an
+    elastomer loss factor of 0.1)."""
+    start: jax.Array = eqx.field(converter=as_float, default=0.0)
+    """Position of the first dynamic girder's rear end (joint 0) [m] (assumed: 0)."""
+    gravity: jax.Array = eqx.field(converter=as_float, default=9.81)
+    """Gravitational acceleration g [m/s²] (standard)."""
+    n_girders: int = eqx.field(static=True, default=3)
+    """Number of dynamic girders [-] (PAPERS.md §3: at least three)."""
+
+    def __check_init__(self):
+        for name, unit in (("length", "m"), ("mass", "kg"), ("pitch_inertia", "kg·m²"),
+                           ("bearing_stiffness", "N/m"), ("gravity", "m/s²")):  # fmt: skip
+            check_positive(name, getattr(self, name), unit=unit)
+        check_positive("bearing_damping", self.bearing_damping, allow_zero=True, unit="N·s/m")
+        check_positive("bearing_offset", self.bearing_offset, unit="m")
+        if is_concrete((self.bearing_offset, self.length)):
+            a, half = np.asarray(self.bearing_offset), 0.5 * np.asarray(self.length)
+            if np.any(a > half * (1 + 1e-12)):
+                raise ValueError(
+                    f"bearing_offset must lie in (0, length/2 = {float(np.max(half)):g}] m "
+                    f"(the bearings sit under the girder); got {float(np.max(a)):g} m"
+                )
+        if not _is_int(self.n_girders) or self.n_girders < 1:
+            raise ValueError(f"n_girders must be an integer >= 1; got {self.n_girders!r}")
+
+    @classmethod
+    def transrapid(
+        cls,
+        *,
+        full_load=TRANSRAPID_FULL_LOAD,
+        compression=TRANSRAPID_COMPRESSION,
+        damping_ratio=0.05,
+        n_girders: int = 3,
+        **overrides,
+    ) -> RigidGirders:
+        r"""The Transrapid girders of PAPERS.md §3: ℓ = 9.3 m, m = 35 t, I = mℓ²/12, bearings at
+        a = 4.25 m from the centre; the bearing stiffness per end from the compression
+        ``compression`` [m] (40 µm) under ``full_load`` [N] (the assumed 60 t middle section
+        covering the girder: 3 × 7.5 t × g = 220.7 kN): k = 2.759e9 N/m; the damping per end
+        for ``damping_ratio`` [-] of critical in heave, d = 2ζ√(2k m)/2. Then f_heave = 63.2 Hz
+        and f_pitch = 100.0 Hz. Keyword overrides replace fields (after the derivation)."""
+        length, mass = 9.3, 35e3
+        k = bearing_stiffness_from_compression(full_load, compression)
+        check_positive("damping_ratio", damping_ratio, allow_zero=True)
+        d = damping_ratio * jnp.sqrt(2.0 * k * mass)  # 2ζ√(k_tot m) shared by two ends
+        values = dict(
+            length=length,
+            mass=mass,
+            pitch_inertia=mass * length**2 / 12.0,
+            bearing_offset=TRANSRAPID_BEARING_OFFSET,
+            bearing_stiffness=k,
+            bearing_damping=d,
+            n_girders=n_girders,
+        )
+        return cls(**{**values, **overrides})
+
+    def joint_positions(self) -> jax.Array:
+        """Joint positions x_j = start + j·ℓ, j = 0 … n_girders [m], shape (n_girders + 1,)."""
+        return self.start + self.length * jnp.arange(self.n_girders + 1, dtype=self.length.dtype)
+
+    def centres(self) -> jax.Array:
+        """Girder centres [m], shape (n_girders,)."""
+        return self.joint_positions()[:-1] + 0.5 * self.length
+
+    def bearing_positions(self) -> jax.Array:
+        """Bearing positions [m], shape (n_girders, 2): rear (x_c − a), front (x_c + a)."""
+        a = self.bearing_offset
+        return self.centres()[:, None] + jnp.stack([-a, a])
+
+
+def rigid_natural_frequencies_hz(g: RigidGirders) -> jax.Array:
+    r"""Undamped heave and pitch eigenfrequencies of one rigid girder on its two bearings,
+    ``(√(2k/m), √(2k a²/I)) / 2π`` [Hz], shape (2,). Source: closed form of the module
+    docstring's equations (PAPERS.md §3: about 63 and 100 Hz)."""
+    k = g.bearing_stiffness
+    heave = jnp.sqrt(2.0 * k / g.mass)
+    pitch = jnp.sqrt(2.0 * k * g.bearing_offset**2 / g.pitch_inertia)
+    return jnp.stack([heave, pitch]) / (2 * math.pi)
+
+
+def _levers(g: RigidGirders) -> jax.Array:
+    return jnp.stack([-g.bearing_offset, g.bearing_offset])
+
+
+def rigid_bearing_deflections(g: RigidGirders, z, beta) -> jax.Array:
+    r"""Upward displacement w_b = z + β(x_b − x_c) [m] of each girder at its rear and front
+    bearing, shape (n_girders, 2), for heave ``z`` [m] and pitch ``beta`` [rad] (n_girders,).
+    Source: rigid-body kinematics (module docstring, PAPERS.md §3)."""
+    return as_float(z)[..., None] + as_float(beta)[..., None] * _levers(g)
+
+
+def rigid_bearing_forces(g: RigidGirders, z, beta, zdot, betadot) -> jax.Array:
+    r"""Compressive bearing forces on the foundations [N], shape (n_girders, 2) (rear, front):
+    ``m g/2 − k w_b − d ẇ_b`` (the girder's dead weight included), for heave ``z`` [m], pitch
+    ``beta`` [rad] and their rates ``zdot`` [m/s], ``betadot`` [rad/s] (each (n_girders,)).
+    Source: the spring–damper bearing of PAPERS.md §3 (paper §2.2.2)."""
+    w = rigid_bearing_deflections(g, z, beta)
+    wd = rigid_bearing_deflections(g, zdot, betadot)
+    return 0.5 * g.mass * g.gravity - g.bearing_stiffness * w - g.bearing_damping * wd
+
+
+def rigid_accelerations(g: RigidGirders, z, beta, zdot, betadot, load, moment):
+    r"""Heave and pitch accelerations ``(z̈ [m/s²], β̈ [rad/s²])`` of the girders (module
+    docstring's equations) under the downward ``load`` [N] on each girder and its ``moment``
+    [N·m] about the girder centre (positive for load ahead of the centre); all arguments
+    (n_girders,), the state about the dead-weight equilibrium (heave ``z`` [m], pitch ``beta``
+    [rad], rates [m/s], [rad/s]). Source: Newton–Euler for a rigid girder on two
+    spring–dampers (paper eq. 14 for the guideway; PAPERS.md §3)."""
+    w = rigid_bearing_deflections(g, z, beta)
+    wd = rigid_bearing_deflections(g, zdot, betadot)
+    spring = g.bearing_stiffness * w + g.bearing_damping * wd  # upward deviation force lost
+    zdd = (-as_float(load) - spring.sum(-1)) / g.mass
+    bdd = (-as_float(moment) - (spring * _levers(g)).sum(-1)) / g.pitch_inertia
+    return zdd, bdd
+
+
+def rigid_energy(g: RigidGirders, z, beta, zdot, betadot) -> jax.Array:
+    r"""Mechanical energy of the girders about their dead-weight equilibrium [J], shape
+    (n_girders,): ½mż² + ½Iβ̇² + ½k Σ_b w_b² (gravity and the bearings' preload cancel).
+    Conserved by :func:`rigid_accelerations` without load and damping. Source: the module
+    docstring's equations (PAPERS.md §3)."""
+    w = rigid_bearing_deflections(g, z, beta)
+    zdot, betadot = as_float(zdot), as_float(betadot)
+    kinetic = 0.5 * g.mass * zdot**2 + 0.5 * g.pitch_inertia * betadot**2
+    return kinetic + 0.5 * g.bearing_stiffness * jnp.sum(w**2, axis=-1)
+
+
+def foundation_loads(g: RigidGirders, bearing_forces):
+    r"""Force [N] and torque [N·m] on each internal foundation (the pier under joint j = 1 …
+    n_girders − 1, carrying girder j−1's front and girder j's rear bearing), from the
+    compressive ``bearing_forces`` [N] (n_girders, 2) of :func:`rigid_bearing_forces`: the
+    force is their sum, the torque their moment about the joint, ``e (F_rear,j − F_front,j−1)``
+    with the lever e = ℓ/2 − a (positive when the girder ahead presses harder). Returns two
+    arrays of shape (n_girders − 1,). Source: PAPERS.md §3 (paper §2.2.3 and §4.4: forces
+    added up, torque with the lever arms)."""
+    f = as_float(bearing_forces)
+    behind, ahead = f[:-1, 1], f[1:, 0]
+    lever = 0.5 * g.length - g.bearing_offset
+    return behind + ahead, lever * (ahead - behind)

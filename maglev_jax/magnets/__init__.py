@@ -4,8 +4,10 @@ r"""Magnet force laws, one module per magnet technology (ARCHITECTURE.md).
   and lift curve fits.
 - :mod:`~maglev_jax.magnets.ems`: the EMS electromagnet (force, inductance, voltage equation,
   linearisation, vertical/lateral split) of the Korean urban maglev.
+- :mod:`~maglev_jax.magnets.transrapid`: the Transrapid magnet's pole/slot force variation and
+  girder run-on/run-off factors (Hägele & Dignath 2008).
 """
 
-from . import ems, halbach
+from . import ems, halbach, transrapid
 
-__all__ = ["ems", "halbach"]
+__all__ = ["ems", "halbach", "transrapid"]
