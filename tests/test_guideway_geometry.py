@@ -367,3 +367,157 @@ def test_chord_offset_on_an_arc_is_the_versine(curve):
     np.testing.assert_allclose(
         ge.chord_offset(curve, mid, mid - c / 2, mid + c / 2), -(c**2) / (8 * 60.0), rtol=2e-3
     )
+
+
+# Compound alignment ------------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def compound():
+    """The KIMM 60 m curve: 30 m tangent, 24 m arc of 200 m, 50 m arc of 60 m, 24 m of 200 m."""
+    return ge.CompoundAlignment.kimm_curve(60.0)
+
+
+def test_compound_kimm_60_m_curve_is_entered_through_a_200_m_arc(compound):
+    np.testing.assert_allclose(compound.key_points(), [0.0, 30.0, 54.0, 104.0, 128.0])
+    np.testing.assert_allclose(
+        compound.curvature_steps(), [0.0, 1 / 200, 1 / 60 - 1 / 200, 1 / 200 - 1 / 60, -1 / 200],
+        rtol=1e-14, atol=1e-18,
+    )  # fmt: skip
+    s = np.array([10.0, 40.0, 80.0, 110.0, 140.0])
+    np.testing.assert_allclose(compound.curvature(s), [0, 1 / 200, 1 / 60, 1 / 200, 0], rtol=1e-14)
+    np.testing.assert_array_equal(compound.curvature_rate(s), 0.0)  # no clothoid anywhere
+    # the cant ramps to 2° along the easement arcs, stays on the 60 m arc
+    psi = math.radians(2.0)
+    np.testing.assert_allclose(
+        compound.cant(np.array([30.0, 42.0, 54.0, 80.0, 116.0, 128.0])),
+        psi * np.array([0, 0.5, 1, 1, 0.5, 0]), atol=1e-15,
+    )  # fmt: skip
+    np.testing.assert_allclose(compound.total_angle(), 2 * 24 / 200 + 50 / 60, rtol=1e-14)
+    # points on each arc lie on circles of radius 200 m and 60 m
+    for lo, hi, radius in ((30.0, 54.0, 200.0), (54.0, 104.0, 60.0)):
+        u = np.linspace(lo, hi, 9)
+        x, y = (np.asarray(v) for v in compound.position(u))
+        th = np.asarray(compound.heading(u))
+        cx, cy = x - radius * np.sin(th), y + radius * np.cos(th)
+        np.testing.assert_allclose(cx, cx[0], atol=1e-9)
+        np.testing.assert_allclose(cy, cy[0], atol=1e-9)
+        np.testing.assert_allclose(np.hypot(x - cx[0], y - cy[0]), radius, rtol=1e-12)
+
+
+def test_compound_heading_and_its_integral_match_quadrature(compound):
+    pts = [30.0, 54.0, 104.0, 128.0]
+    kappa = lambda u: float(compound.curvature(u))  # noqa: E731
+    theta = lambda u: float(compound.heading(u))  # noqa: E731
+    for s in (-5.0, 20.0, 40.0, 54.0, 90.0, 120.0, 160.0):
+        inner = [p for p in pts if p < s]
+        lo = min(s, 0.0)
+        np.testing.assert_allclose(
+            compound.heading(s), quad(kappa, lo, s, points=inner), rtol=1e-11, atol=1e-13
+        )
+        np.testing.assert_allclose(
+            compound.heading_integral(s), quad(theta, 0.0, s, points=inner) if s > 0 else 0.0,
+            rtol=1e-11, atol=1e-12,
+        )  # fmt: skip
+        y_ref = quad(lambda u: math.sin(theta(u)), 0.0, s, points=inner) if s > 0 else 0.0
+        np.testing.assert_allclose(compound.y(s), y_ref, rtol=1e-11, atol=1e-12)
+    # dΘ/ds = θ and dθ/ds = κ by autodiff of the closed forms
+    s = jnp.linspace(-5.0, 160.0, 167)
+    np.testing.assert_allclose(
+        jax.vmap(jax.grad(compound.heading_integral))(s), compound.heading(s), atol=1e-13
+    )
+    np.testing.assert_allclose(jax.vmap(jax.grad(compound.heading))(s), compound.curvature(s))
+
+
+def test_tangent_offset_is_the_small_angle_chord_offset(compound):
+    # on the 60 m arc: κx²/2; everywhere: ∫₀ˣ (θ(s+u) − θ(s)) du, and close to the exact offset
+    x = np.array([-4.5, -1.0, 1.0, 4.5])
+    np.testing.assert_allclose(compound.tangent_offset(80.0, x), x**2 / 120.0, rtol=1e-12)
+    for s0 in (25.0, 52.0, 101.0):
+        for xi in (-6.0, 6.0):
+            kinks = [p - s0 for p in (30.0, 54.0, 104.0) if abs(p - s0) < 6]
+            dtheta = lambda u, s0=s0: float(compound.heading(s0 + u) - compound.heading(s0))  # noqa: E731
+            lo, hi = sorted((0.0, xi))
+            ref = quad(dtheta, lo, hi, points=[k for k in kinks if lo < k < hi] or None)
+            np.testing.assert_allclose(compound.tangent_offset(s0, xi), np.sign(xi) * ref,
+                                       rtol=1e-10)  # fmt: skip
+            th0 = float(compound.heading(s0))
+            dx, dy = np.asarray(compound.position(s0 + xi)) - np.asarray(compound.position(s0))
+            exact = -math.sin(th0) * dx + math.cos(th0) * dy
+            np.testing.assert_allclose(compound.tangent_offset(s0, xi), exact, rtol=2e-2)
+
+
+def test_compound_from_alignment_matches_the_alignment(curve):
+    c = ge.CompoundAlignment.from_alignment(curve)
+    s = np.linspace(-5.0, 130.0, 55)
+    for name in ("curvature", "heading", "x", "y", "cant"):
+        np.testing.assert_allclose(getattr(c, name)(s), getattr(curve, name)(s), atol=1e-12)
+    np.testing.assert_allclose(
+        c.unbalanced_acceleration(s, 8.0), curve.unbalanced_acceleration(s, 8.0), atol=1e-13
+    )
+    # a right turn mirrors curvature, cant (signed) and y
+    right = ge.CompoundAlignment.kimm_curve(60.0, turn="right")
+    left = ge.CompoundAlignment.kimm_curve(60.0)
+    for name in ("curvature", "cant", "y", "unbalanced_acceleration"):
+        args = (s, 5.0) if name == "unbalanced_acceleration" else (s,)
+        np.testing.assert_allclose(getattr(right, name)(*args), -getattr(left, name)(*args))
+
+
+def test_compound_curve_from_a_deflection_and_batching():
+    c = ge.CompoundAlignment.curve(180.0, deflection=0.5, transition_length=30.0)
+    np.testing.assert_allclose(c.total_angle(), 0.5, rtol=1e-14)
+    np.testing.assert_allclose(c.lengths, [30.0, 180.0 * 0.5 - 30.0, 30.0])
+    # the two KIMM curves stack (four elements each) and vmap like a loop
+    als = [ge.CompoundAlignment.kimm_curve(r) for r in (60.0, 180.0)]
+    stacked = jax.tree.map(lambda *a: jnp.stack(a), *als)
+    got = jax.jit(jax.vmap(lambda al: al.y(120.0)))(stacked)
+    np.testing.assert_allclose(got, [al.y(120.0) for al in als], rtol=1e-13)
+
+    # gradients with respect to the curvature match finite differences
+    def y_end(k):
+        return ge.CompoundAlignment(
+            np.array([20.0, 40.0]), jnp.stack([0.0, k]), jnp.stack([k, k]), np.zeros(2),
+            np.zeros(2),
+        ).y(80.0)  # fmt: skip
+
+    h = 1e-7
+    np.testing.assert_allclose(
+        jax.grad(y_end)(1 / 60), (y_end(1 / 60 + h) - y_end(1 / 60 - h)) / (2 * h), rtol=1e-6
+    )
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        (dict(radius=-60.0, arc_length=50.0), "radius"),
+        (dict(radius=0.0, arc_length=50.0), "radius"),
+        (dict(radius=180.0, deflection=0.1, transition_length=30.0), "longer than the curve"),
+        (dict(radius=60.0, deflection=0.2, easement_radius=200.0, easement_length=24.0),
+         "longer than the curve"),
+        (dict(radius=60.0, arc_length=50.0, easement_radius=50.0, easement_length=10.0),
+         "easement_radius"),
+        (dict(radius=60.0, arc_length=50.0, easement_radius=200.0, easement_length=10.0,
+              transition_length=10.0), "not both"),
+        (dict(radius=60.0, arc_length=50.0, deflection=0.5), "exactly one"),
+        (dict(radius=60.0), "exactly one"),
+        (dict(radius=60.0, arc_length=-1.0), "arc_length"),
+        (dict(radius=60.0, arc_length=50.0, transition_length=-2.0), "transition_length"),
+        (dict(radius=60.0, arc_length=50.0, cant=2.0), "cant"),  # degrees passed as radians
+        (dict(radius=60.0, arc_length=50.0, turn="up"), "turn"),
+    ],
+)  # fmt: skip
+def test_compound_curve_rejects_bad_input(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        ge.CompoundAlignment.curve(**kwargs)
+
+
+def test_compound_alignment_rejects_bad_fields():
+    z = np.zeros(2)
+    with pytest.raises(ValueError, match="lengths"):
+        ge.CompoundAlignment(np.array([10.0, -1.0]), z, z, z, z)
+    with pytest.raises(ValueError, match="curvature_end"):
+        ge.CompoundAlignment(np.array([10.0, 1.0]), z, np.zeros(3), z, z)
+    with pytest.raises(ValueError, match="cant_start"):
+        ge.CompoundAlignment(np.array([10.0, 1.0]), z, z, np.array([0.0, 2.0]), z)
+    with pytest.raises(ValueError, match="radius"):
+        ge.CompoundAlignment.kimm_curve(100.0)

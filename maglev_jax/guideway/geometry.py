@@ -20,6 +20,14 @@ tangent.
   :meth:`Alignment.key_points` (tangent-to-spiral TS, spiral-to-curve SC, CS, ST), which is
   where a vehicle's yaw acceleration jumps: pass ``key_points`` (divided by the speed) as
   ``jump_ts``.
+* :class:`CompoundAlignment` — any sequence of elements of linearly varying curvature:
+  tangents, clothoids, circular and compound arcs, with curvature *steps* allowed between
+  them and a signed cant ramp; closed-form heading and heading integral, and
+  :meth:`CompoundAlignment.tangent_offset` (the centreline's offset from a body's tangent,
+  which a vehicle model referenced to the track frame needs). :meth:`CompoundAlignment.curve`
+  builds symmetric curves from a radius and an arc length or a deflection (a clothoid longer
+  than the deflection allows is an error); :meth:`CompoundAlignment.kimm_curve` gives the
+  KIMM curves, the 60 m one entered through a 200 m-radius arc as the paper has it.
 * :class:`SegmentedSwitch` — the Korean segmented switch (PAPERS.md §5): rigid straight
   segments whose joints each turn the heading by a knee angle (2.3°). The heading is piecewise
   constant with *physical* jumps and ``y(s)`` has kinks at the knees (continuous, with a slope
@@ -63,6 +71,7 @@ from maglev_jax._checks import as_float, check_choice, check_finite, check_posit
 
 __all__ = [
     "Alignment",
+    "CompoundAlignment",
     "SegmentedSwitch",
     "chord_offset",
     "KIMM_TEST_SPEED",
@@ -147,7 +156,7 @@ class Alignment(eqx.Module):
     arc_cant: jax.Array = eqx.field(converter=as_float, default=0.0)
     """Cant (superelevation angle) on the arc [rad], in [-π/4, π/4] (a guard against degrees)."""
     turn: str = eqx.field(static=True, default="left")
-    """"left" (κ > 0, y grows) or "right" (κ < 0)."""
+    """"left" (κ > 0, y grows) or "right" (κ < 0); static structure (a string, no units)."""
 
     def __check_init__(self):
         check_positive("radius", self.radius, unit="m")
@@ -167,6 +176,7 @@ class Alignment(eqx.Module):
         200 m-radius arc "instead of a transition section" (a compound curve, curvature steps
         0 → 1/200 → 1/60 m⁻¹); this preset replaces that by a clothoid of 24 m (assumed: the
         180 m curve's cant gradient, 2.5°/30 m, applied to 2°).
+        :meth:`CompoundAlignment.kimm_curve` has the paper's compound version.
 
         Not given by the paper (assumed, override as needed): ``arc_length`` 50 m (about twice
         the two-car train, so both cars settle on the arc), ``entry_tangent`` 30 m, a left turn.
@@ -293,6 +303,369 @@ class Alignment(eqx.Module):
     def y(self, s) -> jax.Array:
         r"""Lateral position of the centreline relative to the entry tangent
         y(s) = ∫₀ˢ sin θ du [m] (> 0 to the left)."""
+        s = as_float(s)
+        return self._coordinate(s, jnp.sin, jnp.zeros_like(s))
+
+    @_kernel
+    def position(self, s) -> tuple[jax.Array, jax.Array]:
+        """Centreline point (x(s), y(s)) [m]."""
+        return self.x(s), self.y(s)
+
+
+# --------------------------------------------------------------------------------------------
+# Compound alignment: any sequence of tangents, clothoids and (compound) arcs
+# --------------------------------------------------------------------------------------------
+
+
+class CompoundAlignment(eqx.Module):
+    r"""A horizontal alignment made of ``n`` elements of linearly varying curvature — tangents,
+    clothoids, circular and compound arcs, curvature steps between them — with a cant ramp
+    (PAPERS.md §4: the KIMM 60 m curve is entered through a 200 m-radius arc, a compound curve).
+
+    Element k spans ``[p_k, p_{k+1}]`` (``p_0 = 0``, ``p_{k+1} = p_k + ℓ_k``); in its coordinate
+    ``u = s − p_k ∈ [0, ℓ_k]``
+
+    .. math::
+
+        κ(s) = κ^0_k + (κ^1_k − κ^0_k)\frac{u}{ℓ_k}, \qquad
+        φ(s) = φ^0_k + (φ^1_k − φ^0_k)\frac{u}{ℓ_k}
+
+    (a tangent has κ⁰ = κ¹ = 0, an arc κ⁰ = κ¹ = ±1/R, a clothoid κ⁰ ≠ κ¹). Before ``s = 0`` and
+    after the last element the alignment continues as a tangent (κ = 0, no cant). κ may *step*
+    at an element boundary (an arc entered directly from a tangent or from an arc of another
+    radius); the heading θ = ∫κ is then C⁰ with a kink, the centreline C¹. Closed forms (exact):
+
+    .. math::
+
+        θ(s) = \sum_k κ^0_k u_k + (κ^1_k − κ^0_k)\frac{u_k^2}{2ℓ_k}, \qquad
+        Θ(s) = \int_0^s θ = \sum_k θ(p_k)\,u_k + κ^0_k\frac{u_k^2}{2}
+               + (κ^1_k − κ^0_k)\frac{u_k^3}{6ℓ_k} + θ_{end}\,(s − p_n)^+
+
+    with ``u_k = clip(s − p_k, 0, ℓ_k)``. Positions ``x, y`` use the per-element 20-point
+    Gauss–Legendre rule of :class:`Alignment` (rounding-level accuracy, module docstring).
+
+    Signs: κ > 0 turns left (towards +y); the cant φ is the signed bank angle of the track plane
+    [rad], > 0 when the right side is raised (the bank a left turn wants), so for a left turn it
+    equals :meth:`Alignment.cant` and for a right turn its negative. Build curves with
+    :meth:`curve` (radius, deflection, clothoid or easement-arc transitions, cant) or
+    :meth:`kimm_curve`; :meth:`from_alignment` converts an :class:`Alignment`.
+
+    Fields (float arrays of shape ``(n,)``, the differentiable leaves; stack several with
+    ``jax.tree.map(jnp.stack, ...)`` to ``vmap`` over curves of equal ``n``):
+    """
+
+    lengths: jax.Array = eqx.field(converter=as_float)
+    """Element lengths ℓ_k [m], shape (n,), each > 0."""
+    curvature_start: jax.Array = eqx.field(converter=as_float)
+    """Curvature κ⁰_k at each element's start [1/m], shape (n,) (> 0 turning left)."""
+    curvature_end: jax.Array = eqx.field(converter=as_float)
+    """Curvature κ¹_k at each element's end [1/m], shape (n,)."""
+    cant_start: jax.Array = eqx.field(converter=as_float)
+    """Signed cant (bank angle) φ⁰_k at each element's start [rad], shape (n,), in
+    [-π/4, π/4] (a guard against degrees)."""
+    cant_end: jax.Array = eqx.field(converter=as_float)
+    """Signed cant φ¹_k at each element's end [rad], shape (n,), in [-π/4, π/4]."""
+
+    def __check_init__(self):
+        shape = self.lengths.shape
+        if self.lengths.ndim != 1 or shape[0] < 1:
+            raise ValueError(f"lengths must be a 1-d array of at least one element; got {shape}")
+        for name in ("curvature_start", "curvature_end", "cant_start", "cant_end"):
+            if getattr(self, name).shape != shape:
+                got = getattr(self, name).shape
+                raise ValueError(f"{name} must have the shape of lengths {shape}; got {got}")
+        check_positive("lengths", self.lengths, unit="m")
+        check_finite("curvature_start", self.curvature_start)
+        check_finite("curvature_end", self.curvature_end)
+        check_range("cant_start", self.cant_start, -math.pi / 4, math.pi / 4, unit="rad")
+        check_range("cant_end", self.cant_end, -math.pi / 4, math.pi / 4, unit="rad")
+
+    # -- builders -----------------------------------------------------------------------------
+
+    @classmethod
+    def curve(
+        cls,
+        radius: float,
+        *,
+        arc_length: float | None = None,
+        deflection: float | None = None,
+        transition_length: float = 0.0,
+        easement_radius: float | None = None,
+        easement_length: float = 0.0,
+        entry_tangent: float = 0.0,
+        exit_tangent: float = 0.0,
+        cant: float = 0.0,
+        turn: str = "left",
+    ) -> CompoundAlignment:
+        r"""A symmetric curve [m, rad]: entry tangent → transition → arc of ``radius`` →
+        transition → exit tangent (PAPERS.md §4; KIMM §2.1).
+
+        The transition is a clothoid of ``transition_length`` [m] (κ from 0 to 1/R), or an
+        easement arc of ``easement_radius`` > ``radius`` [m] and ``easement_length`` [m]
+        (compound curve: κ steps 0 → 1/R_e → 1/R), or none (κ steps 0 → 1/R). The cant
+        ``cant`` [rad] (≥ 0, towards the curve centre) ramps linearly along the transition
+        (steps at the arc ends without one). Give exactly one of ``arc_length`` [m] or the total
+        ``deflection`` [rad] (heading change, in (0, 2π)); from the deflection
+        ``arc_length = R(Δ − 2θ_t)`` with the transition's turn θ_t = L_t/(2R) (clothoid) or
+        L_e/R_e (easement). Builders need concrete numbers; zero-length pieces are left out.
+
+        Raises ``ValueError`` naming the argument: ``radius`` ≤ 0 (a right-hand curve is
+        ``turn="right"``, not a negative radius), a transition longer than the deflection
+        allows (two transitions turning more than Δ: the arc would be negative), an
+        ``easement_radius`` not larger than ``radius``, both transitions at once, negative
+        lengths, cant outside [0, π/4].
+        """
+        check_positive(
+            "radius", radius, unit="m (a right-hand curve is turn='right', not radius < 0)"
+        )
+        check_choice("turn", turn, _TURNS)
+        lengths = {"transition_length": transition_length, "easement_length": easement_length,
+                   "entry_tangent": entry_tangent, "exit_tangent": exit_tangent}  # fmt: skip
+        for name, v in lengths.items():
+            check_positive(name, v, allow_zero=True, unit="m")
+        check_range("cant", cant, 0.0, math.pi / 4, unit="rad")
+        radius, lt, le = float(radius), float(transition_length), float(easement_length)
+        if easement_radius is not None:
+            check_positive("easement_radius", easement_radius, unit="m")
+            if not float(easement_radius) > radius:
+                raise ValueError(
+                    f"easement_radius must be larger than radius = {radius} m (an easement "
+                    f"arc is flatter than the arc it leads into); got {easement_radius!r}"
+                )
+            check_positive("easement_length", le, unit="m (with an easement_radius)")
+            if lt > 0:
+                raise ValueError(
+                    "give either transition_length (a clothoid) or easement_radius (an "
+                    f"easement arc), not both; got transition_length = {lt} m"
+                )
+        elif le > 0:
+            raise ValueError("easement_length needs an easement_radius [m]")
+        if easement_radius is not None:
+            turn_t = le / float(easement_radius)
+        else:
+            turn_t = lt / (2 * radius)
+        if (arc_length is None) == (deflection is None):
+            raise ValueError("give exactly one of arc_length [m] or deflection [rad]")
+        if deflection is not None:
+            check_range("deflection", deflection, 0.0, 2 * math.pi, unit="rad")
+            arc_length = radius * (float(deflection) - 2 * turn_t)
+            if arc_length < 0:
+                which = (
+                    f"easement_length = {le} m" if easement_radius is not None
+                    else f"transition_length = {lt} m"
+                )  # fmt: skip
+                longest = (
+                    float(deflection) * float(easement_radius) / 2 if easement_radius is not None
+                    else radius * float(deflection)
+                )  # fmt: skip
+                raise ValueError(
+                    f"{which} is longer than the curve allows: the two transitions turn "
+                    f"{2 * turn_t:.4g} rad, more than the deflection {float(deflection):.4g} rad "
+                    f"(at most {longest:.4g} m for R = {radius} m)"
+                )
+        check_positive("arc_length", arc_length, allow_zero=True, unit="m")
+        sign = 1.0 if turn == "left" else -1.0
+        k_arc, phi = sign / radius, sign * float(cant)
+        # (length, κ0, κ1, φ0, φ1) per element; zero-length pieces dropped
+        pieces = [(float(entry_tangent), 0.0, 0.0, 0.0, 0.0)]
+        if easement_radius is not None:
+            k_e = sign / float(easement_radius)
+            t_in, t_out = (le, k_e, k_e, 0.0, phi), (le, k_e, k_e, phi, 0.0)
+        else:
+            t_in, t_out = (lt, 0.0, k_arc, 0.0, phi), (lt, k_arc, 0.0, phi, 0.0)
+        pieces += [t_in, (float(arc_length), k_arc, k_arc, phi, phi), t_out]
+        pieces.append((float(exit_tangent), 0.0, 0.0, 0.0, 0.0))
+        pieces = [pc for pc in pieces if pc[0] > 0]
+        if not pieces:
+            raise ValueError("the curve has no element of positive length")
+        cols = list(zip(*pieces, strict=True))
+        return cls(*(np.asarray(c, dtype=float) for c in cols))
+
+    @classmethod
+    def kimm_curve(cls, radius: float = 180.0, **overrides) -> CompoundAlignment:
+        r"""The KIMM test-track curves (PAPERS.md §4; KIMM §2.1 and Table 1) [m, rad].
+
+        ``radius`` 180 m: 30 m clothoids and 2.5° cant (as :meth:`Alignment.kimm_curve`).
+        ``radius`` 60 m: entered and left through a **200 m-radius arc** "instead of a
+        transition section" (KIMM §2.1): curvature steps 0 → 1/200 → 1/60 m⁻¹, 2° cant.
+        Not given by the paper (assumed, override as needed): the easement arcs' length 24 m
+        (the 180 m curve's cant gradient, 2.5°/30 m, applied to 2°; the cant ramps along
+        them), ``arc_length`` 50 m (about twice a two-car train), ``entry_tangent`` 30 m, no
+        exit tangent (the alignment continues straight), a left turn. Both presets have four
+        elements, so they stack for ``vmap``. Matching speeds: :data:`KIMM_TEST_SPEED`.
+        Keyword overrides replace :meth:`curve`'s arguments.
+        """
+        table = {
+            180.0: dict(transition_length=30.0, cant=_deg(2.5)),
+            60.0: dict(easement_radius=200.0, easement_length=24.0, cant=_deg(2.0)),
+        }
+        key = float(radius)
+        if key not in table:
+            raise ValueError(
+                f"radius must be one of {tuple(table)} m (the KIMM test curves); got {radius!r} "
+                "(build CompoundAlignment.curve(...) for other curves)"
+            )
+        values = dict(arc_length=50.0, entry_tangent=30.0, turn="left", **table[key])
+        values.update(overrides)
+        if "deflection" in overrides and "arc_length" not in overrides:
+            values.pop("arc_length")
+        return cls.curve(key, **values)
+
+    @classmethod
+    def from_alignment(cls, al: Alignment, exit_tangent: float = 0.0) -> CompoundAlignment:
+        """The same curve [m] as an :class:`Alignment` (tangent, clothoids, arc, cant ramps;
+        PAPERS.md §4), as a compound alignment of four or five elements."""
+        return cls.curve(
+            float(al.radius), arc_length=float(al.arc_length),
+            transition_length=float(al.transition_length), entry_tangent=float(al.entry_tangent),
+            exit_tangent=exit_tangent, cant=float(al.arc_cant), turn=al.turn,
+        )  # fmt: skip
+
+    @classmethod
+    def straight(cls, length: float = 100.0) -> CompoundAlignment:
+        """A straight track of ``length`` [m] (one tangent element; a reference for tests:
+        no curvature, no cant; Source: assumed — the trivial alignment)."""
+        z = np.zeros(1)
+        return cls(np.asarray([float(length)]), z, z, z, z)
+
+    # -- structure ----------------------------------------------------------------------------
+
+    @property
+    def n_elements(self) -> int:
+        """Number of elements n [-] (static structure)."""
+        return int(self.lengths.shape[-1])
+
+    def key_points(self) -> jax.Array:
+        """Element boundaries p_0 = 0, …, p_n [m], shape (n + 1,): where κ steps or its rate
+        (and the cant rate) changes. Pass them (as times) as ``jump_ts``."""
+        zero = jnp.zeros(self.lengths.shape[:-1] + (1,), self.lengths.dtype)
+        return jnp.concatenate([zero, jnp.cumsum(self.lengths, axis=-1)], axis=-1)
+
+    def curvature_steps(self) -> jax.Array:
+        """Jump of κ at each boundary p_0 … p_n [1/m], shape (n + 1,) (κ after − κ before; the
+        tangents outside the alignment have κ = 0)."""
+        z = jnp.zeros(self.lengths.shape[:-1] + (1,), self.lengths.dtype)
+        after = jnp.concatenate([self.curvature_start, z], axis=-1)
+        before = jnp.concatenate([z, self.curvature_end], axis=-1)
+        return after - before
+
+    @property
+    def length(self) -> jax.Array:
+        """Total length p_n [m]."""
+        return jnp.sum(self.lengths, axis=-1)
+
+    def total_angle(self) -> jax.Array:
+        """Heading change over the alignment Σ ℓ_k (κ⁰_k + κ¹_k)/2 [rad]."""
+        return jnp.sum(self.lengths * (self.curvature_start + self.curvature_end) / 2, axis=-1)
+
+    def _start_headings(self) -> jax.Array:
+        inc = self.lengths * (self.curvature_start + self.curvature_end) / 2
+        return jnp.cumsum(inc) - inc
+
+    def _coords(self, s):
+        s = as_float(s)
+        p = self.key_points()
+        u = jnp.clip(s[..., None] - p[:-1], 0.0, self.lengths)  # (..., n)
+        inside = ((s[..., None] >= p[:-1]) & (s[..., None] < p[1:])).astype(s.dtype)
+        return s, u, inside
+
+    # -- curvature, heading, cant -------------------------------------------------------------
+
+    @_kernel
+    def curvature(self, s) -> jax.Array:
+        r"""Curvature κ(s) [1/m] (right-continuous at a step; 0 outside the alignment)."""
+        _, u, inside = self._coords(s)
+        dk = self.curvature_end - self.curvature_start
+        return jnp.sum(inside * (self.curvature_start + dk * u / self.lengths), axis=-1)
+
+    @_kernel
+    def curvature_rate(self, s) -> jax.Array:
+        r"""dκ/ds [1/m²] inside the elements (piecewise constant; the Dirac of a curvature step
+        is not included: see :meth:`curvature_steps`)."""
+        _, _, inside = self._coords(s)
+        return jnp.sum(inside * (self.curvature_end - self.curvature_start) / self.lengths, -1)
+
+    @_kernel
+    def heading(self, s) -> jax.Array:
+        r"""Heading θ(s) [rad] from the entry tangent (closed form; C⁰, C¹ without κ steps)."""
+        _, u, _ = self._coords(s)
+        dk = self.curvature_end - self.curvature_start
+        return jnp.sum(self.curvature_start * u + dk * u**2 / (2 * self.lengths), axis=-1)
+
+    @_kernel
+    def heading_integral(self, s) -> jax.Array:
+        r"""Θ(s) = ∫₀ˢ θ du [m·rad] (closed form, piecewise cubic; 0 for s ≤ 0)."""
+        s, u, _ = self._coords(s)
+        dk = self.curvature_end - self.curvature_start
+        inner = (
+            self._start_headings() * u
+            + self.curvature_start * u**2 / 2
+            + dk * u**3 / (6 * self.lengths)
+        )
+        after = jnp.maximum(s - self.length, 0.0) * self.total_angle()
+        return jnp.sum(inner, axis=-1) + after
+
+    @_kernel
+    def tangent_offset(self, s, x) -> jax.Array:
+        r"""Lateral offset [m] of the centreline at ``s + x`` from the tangent at ``s``, to first
+        order in the heading change (x [m] may be negative):
+
+        .. math:: e(s, x) = \int_0^x \bigl(θ(s + u) − θ(s)\bigr)\,du = Θ(s + x) − Θ(s) − x\,θ(s)
+
+        (> 0 when the centreline lies to the left of the tangent; κx²/2 on an arc). The
+        magnet–rail and body–body offsets of a rigid body referenced to the track frame at s
+        (KIMM eq. 1's r_tm, linearised; PAPERS.md §4); ∂e/∂s = θ(s + x) − θ(s) − xκ(s)."""
+        s, x = as_float(s), as_float(x)
+        return self.heading_integral(s + x) - self.heading_integral(s) - x * self.heading(s)
+
+    @_kernel
+    def cant(self, s) -> jax.Array:
+        r"""Signed cant φ(s) [rad] (> 0 right side raised; piecewise linear, 0 outside)."""
+        _, u, inside = self._coords(s)
+        dphi = self.cant_end - self.cant_start
+        return jnp.sum(inside * (self.cant_start + dphi * u / self.lengths), axis=-1)
+
+    @_kernel
+    def cant_rate(self, s) -> jax.Array:
+        r"""dφ/ds [rad/m] inside the elements (piecewise constant)."""
+        _, _, inside = self._coords(s)
+        return jnp.sum(inside * (self.cant_end - self.cant_start) / self.lengths, axis=-1)
+
+    @_kernel
+    def unbalanced_acceleration(self, s, speed, g: float = STANDARD_GRAVITY) -> jax.Array:
+        r"""Signed lateral acceleration not balanced by the cant, in the track plane [m/s²]:
+        ``V²κ(s)·cos φ − g·sin φ`` for the speed V [m/s] (PAPERS.md §4). For a left turn it is
+        > 0 when the centrifugal force (towards −y, the outside) exceeds the cant's share of
+        gravity, and equals :meth:`Alignment.unbalanced_acceleration`."""
+        phi = self.cant(s)
+        return as_float(speed) ** 2 * self.curvature(s) * jnp.cos(phi) - g * jnp.sin(phi)
+
+    # -- position -----------------------------------------------------------------------------
+
+    def _coordinate(self, s, fn, before):
+        s, u, _ = self._coords(s)
+        nodes = jnp.asarray(0.5 * (_GL_NODES + 1.0), dtype=u.dtype)
+        weights = jnp.asarray(0.5 * _GL_WEIGHTS, dtype=u.dtype)
+        dk = self.curvature_end - self.curvature_start
+        v = u[..., None] * nodes  # (..., n, 20)
+        theta = (
+            self._start_headings()[:, None]
+            + self.curvature_start[:, None] * v
+            + (dk / (2 * self.lengths))[:, None] * v**2
+        )
+        inside = jnp.sum(u * jnp.sum(weights * fn(theta), axis=-1), axis=-1)
+        after = jnp.maximum(s - self.length, 0.0) * fn(self.total_angle())
+        return before + inside + after
+
+    @_kernel
+    def x(self, s) -> jax.Array:
+        r"""Position along the entry tangent x(s) = ∫₀ˢ cos θ du [m] (x = s before s = 0)."""
+        s = as_float(s)
+        return self._coordinate(s, jnp.cos, jnp.minimum(s, 0.0))
+
+    @_kernel
+    def y(self, s) -> jax.Array:
+        r"""Lateral position of the centreline y(s) = ∫₀ˢ sin θ du [m] (> 0 to the left)."""
         s = as_float(s)
         return self._coordinate(s, jnp.sin, jnp.zeros_like(s))
 
@@ -467,6 +840,7 @@ def chord_offset(path: _Path, s, s_rear, s_front) -> jax.Array:
     ``−R(1 − cos(c/2R)) ≈ −c²/(8R)`` at its middle (both negative for a left turn, whose
     centreline bulges to the right of the chord). ``path`` is an :class:`Alignment` or a
     :class:`SegmentedSwitch` (anything with ``position(s) -> (x, y)``); the arguments broadcast.
+    Used for the bogie spanning a knee of the segmented switch (PAPERS.md §5).
     """
     xr, yr = path.position(s_rear)
     xf, yf = path.position(s_front)
