@@ -418,6 +418,152 @@ def x_ems_contact(s):
     return rows
 
 
+def x_transrapid_transfer(s):
+    e = s["eigenfrequencies_hz"]
+    rows = [
+        rel("rigid girder heave eigenfrequency", 63.0, e["heave"], 0.02, "Hz"),
+        rel("rigid girder pitch eigenfrequency", 100.0, e["pitch"], 0.02, "Hz"),
+    ]
+    worst = {k: 0.0 for k in ("magnet", "pole", "slot")}
+    for by_speed in s["peak_rel_error"].values():
+        for k, v in by_speed.items():
+            worst[k] = max(worst[k], abs(v))
+    for k in ("magnet", "pole"):
+        rows.append(
+            holds(
+                f"spectral peaks at v/λ of the {k} period (80, 100, 120 km/h)",
+                "at v/λ",
+                f"worst {worst[k]:.2%} off",
+                worst[k] <= 0.02,
+                "within 2 %",
+            )
+        )
+    ch = s["damping_change_first_to_last"]
+    keys = ("force_pole_N", "torque_pole_Nm", "force_magnet_N", "torque_magnet_Nm",
+            "force_magnet_harmonic_N", "torque_magnet_harmonic_Nm")  # fmt: skip
+    for k in (k for k in keys if k in ch):
+        what = k.rsplit("_", 1)[0].replace("_", "-")
+        rows.append(
+            holds(
+                f"more bearing damping lowers the {what} amplitude",
+                "lower",
+                f"{ch[k]:+.1%} (lowest to highest damping)",
+                ch[k] < 0,
+                "falls",
+            )
+        )
+    rows.append(ours_only("foundation force peak / F0", s["foundation_force_max_over_F0"]))
+    return rows
+
+
+def x_tune_bearing(s):
+    g = s["gradient"]
+    t = s["tuned"]
+    v = s["verification"]
+    return [
+        holds(
+            "gradient of the pole-band foundation measure against finite differences",
+            "(our check)",
+            ", ".join(f"{k} {d:.1e}" for k, d in g["rel_diff"].items()),
+            max(g["rel_diff"].values()) < 1e-3,
+            "rel. diff < 1e-3",
+        ),
+        holds(
+            "tuned bearing lowers the measure at 80/100/120 km/h (re-simulated)",
+            "higher damping cuts foundation vibration",
+            " / ".join(
+                f"{a:.3g}→{b:.3g}" for a, b in zip(v["J_nominal"], v["J_tuned"], strict=True)
+            ),
+            all(b < a for a, b in zip(v["J_nominal"], v["J_tuned"], strict=True))
+            and s["tuned_within_limits"],
+            "all lower, within limits",
+        ),
+        ours_only(
+            "tuned bearing",
+            f"{t['bearing_stiffness_N_per_m']:.3g} N/m, {t['bearing_damping_N_s_per_m']:.3g} N·s/m "
+            f"({t['static_compression_um']:.0f} µm, ζ {t['damping_ratio_heave']:.2f})",
+        ),
+    ]
+
+
+def x_bench_transrapid(s):
+    return [
+        holds(
+            "one 100 km/h pass after compilation",
+            "MATLAB/SIMULINK: a few minutes",
+            f"{s['pass_s']:.2f} s (compile {s['compile_s']:.1f} s)",
+            s["pass_s"] < 5.0,
+            "< 5 s",
+        ),
+        ours_only(
+            "against solve_ivp at matched accuracy",
+            s["speedup_vs_solve_ivp"],
+            "×",
+            paper="solve_ivp",
+        ),
+    ]
+
+
+def x_kimm(s):
+    rows = []
+    for curve in ("R60", "R180"):
+        pk, rm = s["peak_yaw_acc"][curve], s["rms_yaw_acc"][curve]
+        la, gap = s["rms_lateral_acc"][curve], s["max_lateral_gap_mm"][curve]
+        cut = 1 - pk["with_damper"] / pk["without_damper"]
+        rows += [
+            holds(
+                f"{curve}: the damper lowers the peak yaw acceleration",
+                "clearly",
+                f"{pk['without_damper']:.3g} → {pk['with_damper']:.3g} rad/s² (−{cut:.0%})",
+                cut >= 0.1,
+                "clearly: ≥ 10 % lower",
+            ),
+            holds(
+                f"{curve}: the damper lowers the RMS yaw acceleration",
+                "lower",
+                f"{rm['without_damper']:.3g} → {rm['with_damper']:.3g} rad/s²",
+                rm["with_damper"] < rm["without_damper"],
+                "lower",
+            ),
+            holds(
+                f"{curve}: RMS lateral acceleration lower with the damper",
+                "markedly lower",
+                f"{la['without_damper']:.3g} → {la['with_damper']:.3g} m/s² "
+                f"({la['with_damper'] / la['without_damper'] - 1:+.1%})",
+                la["with_damper"] < 0.9 * la["without_damper"],
+                "≥ 10 % lower",
+            ),
+            within(
+                f"{curve}: lateral gap of the bogie next to the damper (with damper)",
+                "within the allowable range",
+                gap["with_damper"],
+                0.0,
+                s["details"]["contact_limit_mm"],
+                "mm",
+            ),
+        ]
+    t = s["tuned_damper"]
+    g = t["gradient_check"]
+    rows += [
+        holds(
+            "tuning loss gradient against finite differences",
+            "(our check)",
+            f"max rel. error {g['max_relative_error']:.1e}",
+            g["max_relative_error"] < 1e-3,
+            "< 1e-3",
+        ),
+        holds(
+            "tuned damper re-simulated within the gap limit",
+            "(our tuning)",
+            f"c {t['damper_c']:.3g} N·s/m, F_max {t['damper_force_max']:.3g} N; max gap "
+            f"{t['resimulated']['max_lateral_gap_any_bogie_mm']:.2f} mm ≤ {t['gap_limit_mm']:.2f}",
+            t["resimulated"]["within_gap_limit"],
+            "re-simulated",
+        ),
+    ]
+    return rows
+
+
 def x_bench_freqresp(s):
     return [
         ours_only(
@@ -461,6 +607,16 @@ STUDIES: list[Study] = [
         x_ems_contact,
         args=("--no-progress",),
     ),
+    Study("transrapid_girder_transfer", "transrapid", "reproduction", x_transrapid_transfer),
+    Study(
+        "tune_bearing_damping",
+        "transrapid",
+        "tuning",
+        x_tune_bearing,
+        smoke_by_default="the full tuning takes about 8 min on 2 cores",
+    ),
+    Study("bench_transrapid", "transrapid", "benchmark", x_bench_transrapid),
+    Study("kimm_yaw_damper_curving", "kimm", "reproduction", x_kimm, args=("--no-progress",)),
     Study("bench_freqresp", "tools", "benchmark", x_bench_freqresp),
     Study("bench_sweep", "tools", "benchmark", x_bench_sweep),
 ]
