@@ -102,6 +102,16 @@ def ours_only(quantity, ours, unit="", digits=3, paper="not given") -> Row:
     return Row(quantity, paper, f"{_fmt(ours, digits)}{u}", None)
 
 
+def _pearson(x, y) -> float:
+    """Pearson correlation coefficient of two equal-length sequences (nan if either is constant)."""
+    n = len(x)
+    mx, my = sum(x) / n, sum(y) / n
+    sxy = sum((a - mx) * (b - my) for a, b in zip(x, y, strict=True))
+    sxx = sum((a - mx) ** 2 for a in x)
+    syy = sum((b - my) ** 2 for b in y)
+    return sxy / math.sqrt(sxx * syy) if sxx > 0 and syy > 0 else float("nan")
+
+
 def _mono(xs, increasing=True) -> bool:
     pairs = list(zip(xs[:-1], xs[1:], strict=True))
     return all((b > a) if increasing else (b < a) for a, b in pairs)
@@ -388,9 +398,9 @@ def x_ems_contact(s):
         holds(
             "maximum lateral gap grows with speed",
             "roughly linearly",
-            " → ".join(f"{x:.1f}" for x in mx) + " mm",
-            _mono(mx),
-            "monotonic",
+            " → ".join(f"{x:.1f}" for x in mx) + f" mm (r = {_pearson(sp, mx):.2f})",
+            len(mx) > 2 and _pearson(sp, mx) >= 0.9,
+            "linear correlation r ≥ 0.9",
         ),
     ]
     for k, v in s.get("paper_measured_mm", {}).items():
@@ -460,7 +470,7 @@ def x_tune_bearing(s):
     g = s["gradient"]
     t = s["tuned"]
     v = s["verification"]
-    return [
+    rows = [
         holds(
             "gradient of the pole-band foundation measure against finite differences",
             "(our check)",
@@ -468,6 +478,17 @@ def x_tune_bearing(s):
             max(g["rel_diff"].values()) < 1e-3,
             "rel. diff < 1e-3",
         ),
+    ]
+    if s.get("smoke"):
+        # two optimiser steps only: a check that the tuning runs, not a tuned design
+        return rows + [
+            ours_only(
+                "tuning (smoke: 2 optimiser steps, not a converged design; the full run is "
+                "`python studies/tune_bearing_damping.py`, about 8 min)",
+                f"J {s['tuning']['measure_start']:.3g} → {s['tuning']['measure_end']:.3g}",
+            )
+        ]
+    return rows + [
         holds(
             "tuned bearing lowers the measure at 80/100/120 km/h (re-simulated)",
             "higher damping cuts foundation vibration",
@@ -597,7 +618,14 @@ STUDIES: list[Study] = [
     Study("ga_takeoff_stability", "ga", "reproduction", x_takeoff),
     Study("ga_six_dof_ride", "ga", "reproduction", x_six_dof),
     Study("speed_roughness_sweep", "ga", "sweep", x_sweep),
-    Study("tune_secondary_suspension", "ga", "tuning", x_tune_secondary),
+    Study(
+        "tune_secondary_suspension",
+        "ga",
+        "tuning",
+        x_tune_secondary,
+        smoke_by_default="the default adds a time-domain tuning over four seed sets (about 7 min "
+        "on 2 cores); smoke keeps the frequency-domain tuning against the grids",
+    ),
     Study("nagai_active_suspension", "nagai", "reproduction", x_nagai),
     Study("ems_switch_resonance", "ems_switch", "reproduction", x_ems_resonance),
     Study(
@@ -613,11 +641,18 @@ STUDIES: list[Study] = [
         "transrapid",
         "tuning",
         x_tune_bearing,
-        smoke_by_default="the full tuning takes about 8 min on 2 cores",
+        smoke_by_default="the full tuning takes about 8 min on 2 cores (two smoke steps check "
+        "that it runs and that its gradient matches finite differences)",
     ),
     Study("bench_transrapid", "transrapid", "benchmark", x_bench_transrapid),
     Study("kimm_yaw_damper_curving", "kimm", "reproduction", x_kimm, args=("--no-progress",)),
-    Study("bench_freqresp", "tools", "benchmark", x_bench_freqresp),
+    Study(
+        "bench_freqresp",
+        "tools",
+        "benchmark",
+        x_bench_freqresp,
+        smoke_by_default="the full 10 000 × 2 000 benchmark takes about 70 s; the README quotes it",
+    ),
     Study("bench_sweep", "tools", "benchmark", x_bench_sweep),
 ]
 
@@ -703,8 +738,8 @@ def collect(res: Outcome, out: Path) -> None:
     try:
         summary = json.loads(path.read_text())
         res.rows = res.study.extract(summary)
-        if res.mode == "default" and summary.get("smoke"):
-            res.mode = "smoke"
+        if "smoke" in summary:  # the mode the summary was written in
+            res.mode = "smoke" if summary["smoke"] else "default"
     except Exception as e:  # noqa: BLE001 - any unreadable summary is reported, not raised
         res.ok = False
         res.error = (res.error + "; " if res.error else "") + f"summary unreadable: {e!r}"

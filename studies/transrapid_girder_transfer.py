@@ -221,8 +221,10 @@ def plot_bearings(plt, p, designs, amps, filtered, ts, path):
                 ax.annotate(f"k×{d[0]:g}", (d[1], 100 * amps[f"torque_{period}"][i] / M0),
                             fontsize=7)  # fmt: skip
         ax.set_yscale("log")
+        ax.set_xticks(dfs, [f"×{d:g}" for d in dfs], minor=False)
+        ax.set_xticks([], minor=True)
         ax.set_xlabel("bearing damping / nominal (5 % of critical in heave)")
-        ax.set_ylabel(f"band RMS, {titles[period]} [%]")
+        ax.set_ylabel("band RMS [% of F0, M0]")
         ax.set_title(f"{titles[period]}, 100 km/h", fontsize=9)
         ax.grid(alpha=0.3, which="both")
         ax.legend(fontsize=8)
