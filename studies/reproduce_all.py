@@ -14,7 +14,7 @@ or not), and says "yes" or "no" with the measured difference.
 
 Usage::
 
-    python studies/reproduce_all.py                 # everything (about 10 min on 2 cores)
+    python studies/reproduce_all.py                 # everything (about 12 min on 2 cores)
     python studies/reproduce_all.py --only nagai_active_suspension ems_switch_resonance
     python studies/reproduce_all.py --smoke         # every study in smoke mode (for tests)
     python studies/reproduce_all.py --report-only   # rebuild the report from existing results
@@ -458,8 +458,8 @@ def x_transrapid_transfer(s):
                 f"more bearing damping lowers the {what} amplitude",
                 "lower",
                 f"{ch[k]:+.1%} (lowest to highest damping)",
-                ch[k] < 0,
-                "falls",
+                ch[k] <= -0.05,
+                "falls by ≥ 5 %",
             )
         )
     rows.append(ours_only("foundation force peak / F0", s["foundation_force_max_over_F0"]))
