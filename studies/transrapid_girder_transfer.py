@@ -42,6 +42,7 @@ from maglev_jax import plotting  # noqa: E402
 from maglev_jax.guideway import girders  # noqa: E402
 from maglev_jax.magnets import transrapid as mt  # noqa: E402
 from maglev_jax.models import transrapid_vertical as tv  # noqa: E402
+from maglev_jax.ride.spectra import peak_frequency_hz  # noqa: E402
 
 SPEEDS_KMH = (80.0, 100.0, 120.0)
 N_SAVE = 4096
@@ -109,18 +110,9 @@ def bearing_sweep(p, designs, speed):
     return amps, filtered, ts, ok, elapsed
 
 
-def peak_hz(t, x, f_expected, window=0.1, pad=16):
-    """Frequency [Hz] of the largest Hann-windowed, zero-padded DFT amplitude of ``x`` within
-    ±``window`` of ``f_expected``, refined by a parabola through log-amplitudes of three bins."""
-    x = x - np.polyval(np.polyfit(t, x, 1), t)
-    w = np.hanning(x.size)
-    n = pad * x.size
-    a = np.abs(np.fft.rfft(x * w, n))
-    f = np.fft.rfftfreq(n, t[1] - t[0])
-    k = np.flatnonzero((f > (1 - window) * f_expected) & (f < (1 + window) * f_expected))
-    j = k[np.argmax(a[k])]
-    y0, y1, y2 = np.log(a[j - 1 : j + 2])
-    return float(f[j] + 0.5 * (y0 - y2) / (y0 - 2 * y1 + y2) * (f[1] - f[0]))
+def peak_hz(t, x, f_expected):
+    """The spectral line [Hz] nearest ``f_expected`` (``ride.spectra.peak_frequency_hz``)."""
+    return float(peak_frequency_hz(t, x, f_expected))
 
 
 def amplitude_spectrum(t, x):

@@ -14,6 +14,7 @@ import pytest
 from maglev_jax.guideway import girders as gi
 from maglev_jax.magnets import transrapid as mt
 from maglev_jax.models import transrapid_vertical as tv
+from maglev_jax.ride.spectra import peak_frequency_hz
 
 SPEEDS_KMH = (80.0, 100.0, 120.0)
 
@@ -156,18 +157,9 @@ def test_bad_input_fails_clearly(p):
 # Passes ------------------------------------------------------------------------------------------
 
 
-def peak_hz(t, x, f_expected, window=0.1, pad=16):
-    """Frequency of the largest Hann-windowed, zero-padded DFT amplitude within ±window of
-    f_expected, refined by a parabola through the three top bins."""
-    x = x - np.polyval(np.polyfit(t, x, 1), t)
-    w = np.hanning(x.size)
-    n = pad * x.size
-    a = np.abs(np.fft.rfft(x * w, n))
-    f = np.fft.rfftfreq(n, t[1] - t[0])
-    k = np.flatnonzero((f > (1 - window) * f_expected) & (f < (1 + window) * f_expected))
-    j = k[np.argmax(a[k])]
-    y0, y1, y2 = np.log(a[j - 1 : j + 2])
-    return f[j] + 0.5 * (y0 - y2) / (y0 - 2 * y1 + y2) * (f[1] - f[0])
+def peak_hz(t, x, f_expected):
+    """The spectral line [Hz] nearest ``f_expected`` (``ride.spectra.peak_frequency_hz``)."""
+    return float(peak_frequency_hz(t, x, f_expected))
 
 
 @pytest.fixture(scope="module")

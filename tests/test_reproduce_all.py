@@ -1,20 +1,16 @@
 """studies/reproduce_all.py: runs studies in subprocesses, reports each paper's headline rows, and
 reports (does not hide) a failing study in the report and the exit code."""
 
-import importlib.util
 import json
-import sys
 from pathlib import Path
+
+from study_loader import load_study
 
 STUDIES = Path(__file__).resolve().parents[1] / "studies"
 
 
 def load():
-    spec = importlib.util.spec_from_file_location("reproduce_all", STUDIES / "reproduce_all.py")
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules["reproduce_all"] = mod  # dataclasses resolve annotations through sys.modules
-    spec.loader.exec_module(mod)
-    return mod
+    return load_study("reproduce_all")
 
 
 def test_every_study_script_is_in_the_report():

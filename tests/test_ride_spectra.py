@@ -233,3 +233,17 @@ def test_public_reexports():
     for name in ("third_octave_bands", "band_rms", "rms", "response_psd", "psd_per_hz",
                  "psd_per_rad_s", "Bands"):  # fmt: skip
         assert getattr(ride, name) is getattr(spectra, name)
+
+
+def test_peak_frequency_hz_locates_a_sine_below_the_bin_spacing():
+    """A 37.31 Hz sine (plus a trend, a weaker neighbour and noise), 2 s at 1 kHz: the DFT bins
+    are 0.5 Hz apart; the interpolated peak is within 5e-3 Hz, and the search window picks the
+    line it is asked for."""
+    rng = np.random.default_rng(0)
+    t = np.arange(2000) * 1e-3
+    x = (np.sin(2 * np.pi * 37.31 * t + 0.3) + 0.3 * np.sin(2 * np.pi * 52.0 * t) + 4.0 * t
+         + 0.05 * rng.standard_normal(t.size))  # fmt: skip
+    assert abs(float(spectra.peak_frequency_hz(t, x, 36.0)) - 37.31) < 5e-3
+    assert abs(float(spectra.peak_frequency_hz(t, x, 50.0)) - 52.0) < 5e-3
+    with pytest.raises(ValueError, match="window"):
+        spectra.peak_frequency_hz(t, x, 36.0, window=1.5)

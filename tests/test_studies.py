@@ -1,20 +1,17 @@
 """The studies run in smoke mode and show the papers' headline results."""
 
-import importlib.util
 import json
 from pathlib import Path
 
 import numpy as np
 import pytest
+from study_loader import load_study
 
 STUDIES = Path(__file__).resolve().parents[1] / "studies"
 
 
 def load(name):
-    spec = importlib.util.spec_from_file_location(name, STUDIES / f"{name}.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_study(name)
 
 
 @pytest.fixture(scope="module")

@@ -1,20 +1,17 @@
 """The EMS switch studies in smoke mode: case 1 levitation through the long span's resonances,
 case 2 contact speed, its gradient against finite differences, and the tuning."""
 
-import importlib.util
 from pathlib import Path
 
 import numpy as np
 import pytest
+from study_loader import load_study
 
 STUDIES = Path(__file__).resolve().parents[1] / "studies"
 
 
 def load(name):
-    spec = importlib.util.spec_from_file_location(name, STUDIES / f"{name}.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_study(name)
 
 
 def test_resonance_smoke(tmp_path):

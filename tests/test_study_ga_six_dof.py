@@ -1,11 +1,11 @@
 """The six-dof ride study runs in smoke mode and reports consistent headline numbers."""
 
-import importlib.util
 import json
 from pathlib import Path
 
 import numpy as np
 import pytest
+from study_loader import load_study
 
 STUDY = Path(__file__).resolve().parents[1] / "studies" / "ga_six_dof_ride.py"
 
@@ -13,9 +13,7 @@ STUDY = Path(__file__).resolve().parents[1] / "studies" / "ga_six_dof_ride.py"
 @pytest.fixture(scope="module")
 def six_dof(tmp_path_factory):
     out = tmp_path_factory.mktemp("six_dof")
-    spec = importlib.util.spec_from_file_location("ga_six_dof_ride", STUDY)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
+    mod = load_study("ga_six_dof_ride")
     s = mod.main(["--smoke", "--out", str(out)])
     return out, s, json.loads((out / "summary.json").read_text())
 

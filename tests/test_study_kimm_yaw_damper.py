@@ -2,19 +2,16 @@
 the tuning loss's gradient against central finite differences, the constrained tuning and its
 re-simulation, the summary's shape and the figures."""
 
-import importlib.util
 from pathlib import Path
 
 import numpy as np
+from study_loader import load_study
 
 STUDIES = Path(__file__).resolve().parents[1] / "studies"
 
 
 def load(name):
-    spec = importlib.util.spec_from_file_location(name, STUDIES / f"{name}.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_study(name)
 
 
 def test_kimm_yaw_damper_smoke(tmp_path):

@@ -2,21 +2,18 @@
 trends and figures, the benchmark's summary keys and speed, and the bearing tuning's gradient
 against finite differences."""
 
-import importlib.util
 import json
 from pathlib import Path
 
 import numpy as np
 import pytest
+from study_loader import load_study
 
 STUDIES = Path(__file__).resolve().parents[1] / "studies"
 
 
 def load(name):
-    spec = importlib.util.spec_from_file_location(name, STUDIES / f"{name}.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_study(name)
 
 
 def test_bench_transrapid_smoke(tmp_path):

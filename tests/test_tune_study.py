@@ -1,12 +1,12 @@
 """The tuning study's losses: autodiff against central differences at random points in bounds."""
 
-import importlib.util
 from pathlib import Path
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from study_loader import load_study
 
 from maglev_jax.models import heave2dof
 
@@ -15,9 +15,7 @@ STUDY = Path(__file__).resolve().parents[1] / "studies" / "tune_secondary_suspen
 
 @pytest.fixture(scope="module")
 def study():
-    spec = importlib.util.spec_from_file_location("tune_secondary_suspension", STUDY)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
+    mod = load_study("tune_secondary_suspension")
     return mod
 
 

@@ -30,6 +30,7 @@ __all__ = [
     "response_psd",
     "psd_per_hz",
     "psd_per_rad_s",
+    "peak_frequency_hz",
 ]
 
 # ISO 266 R10 preferred numbers: the nominal label of the band with exact centre 10^(n/10) Hz is
@@ -326,3 +327,31 @@ def psd_per_rad_s(psd_hz: Any) -> jnp.ndarray:
     / 2\pi`: [u²/Hz] in, [u²/(rad/s)] out. Inverse of :func:`psd_per_hz`. Source: RIDE.md, "PSD
     conventions"."""
     return jnp.asarray(psd_hz) / (2.0 * jnp.pi)
+
+
+def peak_frequency_hz(t: Any, x: Any, f_expected: Any, *, window: float = 0.1, pad: int = 16):
+    r"""Frequency [Hz] of the largest spectral line of a uniformly sampled record ``x`` (any unit)
+    at times ``t`` [s] within ±``window`` [-] (relative) of ``f_expected`` [Hz]: the linear trend
+    is removed, a Hann window applied, the DFT zero-padded ``pad``-fold, and the top bin refined
+    by a parabola through the log-amplitudes of it and its neighbours (Gaussian interpolation,
+    exact for a Gaussian-shaped peak). Resolution well below the record's 1/T: a 2 s record of
+    one sine is located to about 1e-4 of its frequency. Source: standard spectral peak
+    interpolation (e.g. Smith, *Spectral Audio Signal Processing*, "quadratic interpolation of
+    spectral peaks"); used for the Transrapid v/λ peaks (Hägele & Dignath 2008, Fig. 13)."""
+    t = jnp.asarray(t, dtype=jnp.result_type(float))
+    x = jnp.asarray(x, dtype=t.dtype)
+    if t.ndim != 1 or x.shape != t.shape or t.shape[0] < 8:
+        raise ValueError(f"t and x must be 1-d of the same length >= 8; got {t.shape}, {x.shape}")
+    if not 0 < window < 1 or int(pad) < 1:
+        raise ValueError(f"window must lie in (0, 1) and pad >= 1; got {window}, {pad}")
+    tc = t - jnp.mean(t)
+    slope = jnp.sum(tc * (x - jnp.mean(x))) / jnp.sum(tc**2)
+    x = x - jnp.mean(x) - slope * tc
+    n = int(pad) * x.shape[0]
+    a = jnp.abs(jnp.fft.rfft(x * jnp.hanning(x.shape[0]), n))
+    df = 1.0 / (n * (t[1] - t[0]))
+    f = jnp.arange(a.shape[0]) * df
+    inside = (f > (1 - window) * f_expected) & (f < (1 + window) * f_expected)
+    j = jnp.clip(jnp.argmax(jnp.where(inside, a, -jnp.inf)), 1, a.shape[0] - 2)
+    y0, y1, y2 = jnp.log(jax.lax.dynamic_slice(a, (j - 1,), (3,)))
+    return f[j] + 0.5 * (y0 - y2) / (y0 - 2 * y1 + y2) * df
