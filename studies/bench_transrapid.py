@@ -158,7 +158,7 @@ def main(argv=None):
     t_pass = float((x_end - x_start) / v) + 0.3  # crossing()'s settling time included
 
     def one(speed):
-        tr = tv.crossing(p, speed, n_save=N_SAVE, throw=False)
+        tr = tv.cross(p, speed, n_save=N_SAVE, throw=False)
         return tr.ys, tr.outputs, tr.stats["num_steps"], tr.ok
 
     # ours: compile apart, then the compiled pass (best of three after a warm-up)

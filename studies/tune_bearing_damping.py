@@ -61,7 +61,7 @@ def with_girders(p, g):
 def measure(p, speed):
     """J = RMS_pole(F)/F0 + RMS_pole(M)/M0 [-] of one pass at ``speed`` [m/s]."""
     F0, M0 = tv.reference_loads(p)
-    tr = tv.crossing(p, speed, n_save=N_SAVE, throw=False)
+    tr = tv.cross(p, speed, n_save=N_SAVE, throw=False)
     a = tv.vibration_amplitudes(p, tr, speed)
     return a["force_pole"] / F0 + a["torque_pole"] / M0
 
@@ -148,7 +148,7 @@ def verify(p, tuned_girders, speeds_kmh):
     def one(k, d, v):
         g = eqx.tree_at(lambda r: (r.bearing_stiffness, r.bearing_damping), p.girders, (k, d))
         q = with_girders(p, g)
-        tr = tv.crossing(q, v, n_save=N_SAVE, throw=False)
+        tr = tv.cross(q, v, n_save=N_SAVE, throw=False)
         F0, M0 = tv.reference_loads(q)
         a = tv.vibration_amplitudes(q, tr, v)
         return (a["force_pole"] / F0 + a["torque_pole"] / M0, a["force_pole"] / F0,

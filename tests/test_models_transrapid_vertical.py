@@ -141,7 +141,7 @@ def test_bad_input_fails_clearly(p):
     with pytest.raises(ValueError, match="speed"):
         tv.Drive(speed=-10.0, x0=0.0)
     with pytest.raises(ValueError, match="speed"):
-        tv.crossing(p, -1.0)
+        tv.cross(p, -1.0)
     with pytest.raises(ValueError, match="section_length"):
         tv.Params.transrapid(section_length=20.0)  # eight 3.1 m magnets do not fit
     with pytest.raises(ValueError, match="section_length"):
@@ -171,7 +171,7 @@ def passes(p):
     def run(speed, damping_factor):
         q = eqx.tree_at(lambda r: r.girders.bearing_damping, p,
                         p.girders.bearing_damping * damping_factor)  # fmt: skip
-        tr = tv.crossing(q, speed, n_save=4096, throw=False)
+        tr = tv.cross(q, speed, n_save=4096, throw=False)
         return tr, tv.vibration_amplitudes(q, tr, speed)
 
     cases = [(v, 1.0) for v in SPEEDS_KMH] + [(100.0, 0.5), (100.0, 2.0)]

@@ -92,7 +92,7 @@ __all__ = [
     "magnet_positions",
     "static_state",
     "pass_span",
-    "crossing",
+    "cross",
     "reference_loads",
     "band_rms",
     "vibration_amplitudes",
@@ -408,7 +408,7 @@ def pass_span(p: Params) -> tuple[jax.Array, jax.Array]:
     return joints[0] - front - reach, joints[-1] + front + reach
 
 
-def crossing(p: Params, speed, *, n_save: int = 4096, settle=0.3, **kwargs):
+def cross(p: Params, speed, *, n_save: int = 4096, settle=0.3, **kwargs):
     r"""One pass at constant ``speed`` [m/s] > 0 over all dynamic girders (:func:`pass_span`),
     followed by ``settle`` [s] more (the last girder's free vibration decays: 0.3 s is six heave
     time constants 1/(ζω) at 5 % damping), saved at ``n_save`` equally spaced times; returns a
@@ -454,7 +454,7 @@ def band_rms(signal, sample_rate, f_low, f_high) -> jax.Array:
 
 
 def vibration_amplitudes(p: Params, traj, speed, *, band: float = 0.1, foundation: int = 0):
-    r"""Band RMS amplitudes (:func:`band_rms`) of a pass ``traj`` (from :func:`crossing` at
+    r"""Band RMS amplitudes (:func:`band_rms`) of a pass ``traj`` (from :func:`cross` at
     ``speed`` [m/s]) at the magnet period (λ = L, band ±``band`` [-] relative around v/λ), the
     pole period (λ = τ_p, same band) and the magnet period's harmonic nearest the girders' heave
     eigenfrequency (n·v/L with n = round(f_heave·L/v), band (n ± ½)·v/L): ``force_*`` [N] and
