@@ -25,6 +25,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from . import _linalg
 from ._checks import check_choice, check_positive, is_concrete
 from ._linalg import expm
 
@@ -44,10 +45,11 @@ __all__ = [
     "MODAL_COND_LIMIT",
 ]
 
-#: Eigenvector-matrix condition number above which :func:`freqresp` leaves the modal fast path for
-#: the solve path. The modal path's relative error grows like ``eps * cond(V)``: 1e6 keeps it
-#: below ~1e-10 in float64.
-MODAL_COND_LIMIT = 1e6
+#: Eigenvector-matrix condition number above which ``freqresp(method="modal")`` refuses at run time.
+#: The residue sum's relative error grows like ``eps * cond(V)`` times a problem-dependent factor
+#: (up to about 1e2 seen): 1e4 keeps it below about 1e-10 in float64 (tests/test_lti.py's
+#: near-defective family). The default Hessenberg path has no such limit.
+MODAL_COND_LIMIT = 1e4
 
 
 def _names(kind: str, names: Sequence[str] | None, n: int) -> tuple[str, ...]:
@@ -229,6 +231,55 @@ def _freqresp_modal_jvp(primals, tangents):
     return H, dH
 
 
+def _freqresp_hessenberg(A, B, C, D, omega):
+    r"""Hessenberg path (Laub 1981; SLICOT TB05AD) for a batch of systems ``A`` ``(N, n, n)``:
+    reduce :math:`A = Q H Q^H` once per system, then per frequency solve the Hessenberg system
+    :math:`(j\omega I - H)\,Z = Q^H B` in :math:`O(n^2 m)`; :math:`H(j\omega) = (CQ) Z + D`.
+    Backward stable for every A (no eigenvectors), one path for every system (no branch, so
+    nothing doubles under ``vmap``), and no LAPACK call.
+
+    Works batch-last (``(n, m, N, n_omega)``), where the unrolled small-matrix arithmetic runs over
+    contiguous batches. A is balanced first (:math:`D^{-1} A D`, D diagonal powers of two, as
+    TB05AD does). Derivatives: D and Q are held constant (for any fixed invertible T = DQ the
+    transfer function :math:`CT\,(j\omega I - T^{-1} A T)^{-1} T^{-1} B` is exactly H), and the
+    solve is a :func:`jax.lax.custom_linear_solve` on :math:`j\omega I - T^{-1} A T` — implicit
+    differentiation through the full matrix, to any order, not through the reduction."""
+    ctype = jnp.result_type(A.dtype, jnp.complex64)
+    N, n, m, W = A.shape[0], A.shape[-1], B.shape[-1], omega.shape[0]
+    # balance first (as TB05AD does): the suspension models mix units (Pa beside m), and the
+    # reduction is only backward stable relative to ‖A‖, which an unbalanced A makes huge
+    d = jax.vmap(_linalg.balance)(A)  # (N, n), powers of two, without derivatives
+    Ab = (A * d[:, None, :] / d[:, :, None]).astype(ctype)
+    Bb, Cb = (B / d[:, :, None]).astype(ctype), (C * d[:, None, :]).astype(ctype)
+    H0, Q = jax.vmap(_linalg.hessenberg)(Ab)  # both without derivatives
+    Qh = jnp.conj(jnp.swapaxes(Q, -1, -2))
+    Hd = Qh @ Ab @ Q  # = H0 to round-off, and differentiable in A (full, not only Hessenberg)
+    Bt, Ct = Qh @ Bb, Cb @ Q
+
+    def last(M):  # (N, i, j) -> (i, j, N, 1)
+        return jnp.moveaxis(M, 0, -1)[..., None]
+
+    Hd_t, H0_t = last(Hd), last(H0)
+    H0_rev = jnp.swapaxes(H0_t, 0, 1)[::-1, ::-1]  # Hᵀ reversed: upper Hessenberg again
+    s = (1j * omega.astype(ctype))[None, :]  # (1, n_omega): broadcasts against (N, 1)
+    s0 = jax.lax.stop_gradient(s)
+
+    def matvec(Z):  # (jωI − QᴴAQ) Z
+        return s * Z - _linalg.small_matmul(Hd_t, Z)
+
+    def solve(_, b):
+        return _linalg.hessenberg_shift_solve(H0_t, s0, b)
+
+    def transpose_solve(_, b):  # (jωI − Hᵀ) z = b: lower Hessenberg, solved reversed
+        return _linalg.hessenberg_shift_solve(H0_rev, s0, b[::-1])[::-1]
+
+    Bw = jnp.broadcast_to(last(Bt), (n, m, N, W))
+    Z = jax.lax.custom_linear_solve(matvec, Bw, solve, transpose_solve)  # (n, m, N, n_omega)
+    C_t = last(Ct)  # (p, n, N, 1)
+    Y = sum(C_t[:, k, None] * Z[k][None] for k in range(n)) + last(D.astype(ctype))
+    return jnp.moveaxis(Y, (2, 3), (0, 3))  # (N, p, m, n_omega)
+
+
 def _eigvec_condition(A):
     _, V = jnp.linalg.eig(jax.lax.stop_gradient(A))
     s = jnp.linalg.svd(V, compute_uv=False)
@@ -238,7 +289,7 @@ def _eigvec_condition(A):
 @functools.partial(jax.jit, static_argnames="method")
 def _freqresp_impl(A, B, C, D, omega, method):
     batch = jnp.broadcast_shapes(A.shape[:-2], B.shape[:-2], C.shape[:-2], D.shape[:-2])
-    n, m, p = A.shape[-1], B.shape[-1], C.shape[-2]
+    m, p = B.shape[-1], C.shape[-2]
     A, B, C, D = (
         jnp.broadcast_to(M, batch + M.shape[-2:]).reshape((-1,) + M.shape[-2:])
         for M in (A, B, C, D)
@@ -250,20 +301,19 @@ def _freqresp_impl(A, B, C, D, omega, method):
     if method == "solve":
         H = per_system(_freqresp_solve, A, B, C, D)
     elif method == "modal":
+        cond = _eigvec_condition(A)  # (N,)
         H = per_system(_freqresp_modal, A, B, C, D)
+        # a defective or nearly defective A makes the residue sum wrong, not inaccurate by a
+        # little: never hand that back as a number (docs/errors.md, the runtime tier)
+        H = eqx.error_if(
+            H,
+            jnp.any(cond > MODAL_COND_LIMIT),
+            "freqresp(method='modal'): the eigenvector matrix of A is too ill-conditioned "
+            f"(cond(V) > MODAL_COND_LIMIT = {MODAL_COND_LIMIT:g}) for the residue expansion; "
+            "use method='auto' (Hessenberg, exact for any A)",
+        )
     else:
-        bad = _eigvec_condition(A) > MODAL_COND_LIMIT  # (N,)
-        # A well-conditioned stand-in keeps the unused modal branch free of inf/NaN (which would
-        # otherwise leak into gradients through jnp.where).
-        safe = jnp.diag(-jnp.arange(1.0, n + 1.0, dtype=A.dtype))
-        A_modal = jnp.where(bad[:, None, None], safe, A)
-        H = per_system(_freqresp_modal, A_modal, B, C, D)
-
-        def with_fallback(H):
-            Hs = per_system(_freqresp_solve, A, B, C, D)
-            return jnp.where(bad[:, None, None, None], Hs, H)
-
-        H = jax.lax.cond(jnp.any(bad), with_fallback, lambda H: H, H)
+        H = _freqresp_hessenberg(A, B, C, D, omega)
     return H.reshape(batch + (p, m, omega.shape[0]))
 
 
@@ -275,17 +325,19 @@ def freqresp(
     Arguments:
         sys: the system, optionally with leading batch axes.
         omega: 1-D array of angular frequencies [rad/s].
-        method: ``"solve"`` solves :math:`(j\omega I - A) X = B` per frequency (the reference);
-            ``"modal"`` diagonalises A once per system and sums residues per frequency (about
-            ``n`` times cheaper per frequency); ``"auto"`` (default) uses the modal path and
-            falls back to the solve path for every system whose eigenvector matrix has a condition
-            number above :data:`MODAL_COND_LIMIT` (repeated or defective eigenvalues). The check is
-            one branch for the whole batch: pass a batched system rather than ``vmap``-ing this
-            function, or the fallback is evaluated for every system.
+        method: ``"auto"`` (default) reduces A to Hessenberg form once per system
+            (:math:`A = Q H Q^H`) and solves one Hessenberg system per frequency (Laub 1981, the
+            algorithm of SLICOT TB05AD behind python-control and MATLAB): backward stable for any
+            A, defective or not, one path for every system, pure ``jax.numpy`` (no LAPACK call,
+            so it may be ``vmap``-ed, swept and run on GPU freely; see docs/known-issues.md).
+            ``"solve"`` solves :math:`(j\omega I - A) X = B` per frequency with LAPACK (the
+            reference). ``"modal"`` diagonalises A once per system and sums residues per frequency
+            (cheapest for very many frequencies); it refuses at run time (``equinox.error_if``)
+            an A whose eigenvector matrix has a condition number above :data:`MODAL_COND_LIMIT`.
 
     Returns:
         complex array ``(..., n_out, n_in, n_omega)``, entry (i, j) in [y_i/u_j] (python-control's
-        ``frequency_response`` layout; the modal path is the eigenvalue residue expansion).
+        ``frequency_response`` layout).
     """
     check_choice("method", method, ("auto", "modal", "solve"))
     omega = jnp.asarray(omega)

@@ -3,9 +3,12 @@ r"""Benchmark: frequency responses of many heave2dof designs in one batched call
 10 000 designs of the GA two-dof heave model (secondary stiffness k2 × damping c2 on a 100 × 100
 grid) at 2 000 frequencies (0.05–200 Hz, log-spaced): car-body acceleration per guideway input.
 
-- ours: ``jax.vmap(heave2dof.state_space)`` → one batched ``lti.freqresp`` (modal fast path with
-  the automatic solve fallback), jit-compiled; compile time reported apart; the second and later
-  calls are timed (``block_until_ready``), best of ``--repeats``.
+- ours: ``jax.vmap(heave2dof.state_space)`` → one batched ``lti.freqresp``, jit-compiled, with
+  each method: ``"auto"`` (the default: Hessenberg reduction once per design, one Hessenberg
+  solve per frequency, no LAPACK call), ``"modal"`` (eigen-decomposition and residue sum, the
+  cheapest per frequency) and ``"solve"`` (a LAPACK LU per frequency, the reference); compile
+  time reported apart; the second and later calls are timed (``block_until_ready``), best of
+  ``--repeats``.
 - baseline: what a user would otherwise write: a Python loop of
   ``control.frequency_response(control.ss(A, B, C, D), omega)`` over the designs. A random subset
   (``--baseline-designs``) is timed and scaled linearly to all designs; on that subset both results
@@ -82,13 +85,13 @@ def main(argv=None):
     omega = jnp.asarray(2 * np.pi * np.geomspace(0.05, 200.0, args.n_freq))
 
     results = {}
-    for method in ("auto", "solve"):
+    for method in ("auto", "modal", "solve"):
         fn = make_ours(method)
         t0 = time.perf_counter()
         H = jax.block_until_ready(fn(params, omega))
         first = time.perf_counter() - t0
         # the solve path is the slow reference: fewer repeats keep the benchmark short
-        repeats = args.repeats if method == "auto" else min(args.repeats, 2)
+        repeats = args.repeats if method != "solve" else min(args.repeats, 2)
         run_s = time_best(fn, params, omega, repeats=repeats)
         results[method] = dict(H=H, compile_s=max(first - run_s, 0.0), run_s=run_s)
 
@@ -108,6 +111,7 @@ def main(argv=None):
     scale = np.maximum(np.max(np.abs(ref), axis=-1, keepdims=True), 1e-300)
     max_rel = float(np.max(np.abs(ours_sub - ref) / scale))
     max_rel_solve = float(np.max(np.abs(np.asarray(results["solve"]["H"])[subset] - ref) / scale))
+    max_rel_modal = float(np.max(np.abs(np.asarray(results["modal"]["H"])[subset] - ref) / scale))
 
     evals = n_designs * args.n_freq
     summary = {
@@ -115,15 +119,20 @@ def main(argv=None):
         "n_freq": args.n_freq,
         "speedup_vs_control": t_base / results["auto"]["run_s"],
         "speedup_solve_path_vs_control": t_base / results["solve"]["run_s"],
+        "speedup_modal_path_vs_control": t_base / results["modal"]["run_s"],
+        "auto_over_modal_time": results["auto"]["run_s"] / results["modal"]["run_s"],
         "designs_x_freqs_per_s": evals / results["auto"]["run_s"],
         "compile_s": results["auto"]["compile_s"],
         "ours_s": results["auto"]["run_s"],
         "ours_solve_path_s": results["solve"]["run_s"],
         "compile_solve_path_s": results["solve"]["compile_s"],
+        "ours_modal_path_s": results["modal"]["run_s"],
+        "compile_modal_path_s": results["modal"]["compile_s"],
         "control_s_scaled": t_base,
         "control_designs_timed": int(subset.size),
         "max_rel_diff_vs_control": max_rel,
         "max_rel_diff_solve_path_vs_control": max_rel_solve,
+        "max_rel_diff_modal_path_vs_control": max_rel_modal,
         "control_version": control.__version__,
         "jax_version": jax.__version__,
         "backend": jax.default_backend(),
@@ -132,15 +141,17 @@ def main(argv=None):
     (args.out / "summary.json").write_text(json.dumps(summary, indent=2))
     print(f"freqresp of {n_designs} heave2dof designs × {args.n_freq} frequencies")
     print(
-        f"  maglev_jax (modal, batched): {summary['ours_s']:.3f} s "
+        f"  maglev_jax (auto: Hessenberg): {summary['ours_s']:.3f} s "
         f"(compile {summary['compile_s']:.2f} s), "
         f"{summary['designs_x_freqs_per_s']:.3g} design·freqs/s"
     )
-    print(f"  maglev_jax (solve path)    : {summary['ours_solve_path_s']:.3f} s")
+    print(f"  maglev_jax (modal path)      : {summary['ours_modal_path_s']:.3f} s")
+    print(f"  maglev_jax (solve path)      : {summary['ours_solve_path_s']:.3f} s")
     print(f"  python-control loop        : {t_base:.1f} s (scaled from {subset.size} designs)")
     print(
         f"  speed-up vs python-control : {summary['speedup_vs_control']:.0f}x "
-        f"(solve path {summary['speedup_solve_path_vs_control']:.0f}x); "
+        f"(modal {summary['speedup_modal_path_vs_control']:.0f}x, "
+        f"solve {summary['speedup_solve_path_vs_control']:.0f}x); "
         f"max rel diff {max_rel:.1e}"
     )
     return summary

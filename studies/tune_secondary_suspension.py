@@ -101,15 +101,14 @@ def grid_search(base, n2, n_c2, n_c1, c1_fixed=0.0):
     c1s = np.linspace(*C1_BOUNDS, n_c1) if n_c1 > 1 else np.array([float(c1_fixed)])
     K, C, C1 = np.meshgrid(k2s, c2s, c1s, indexing="ij")
 
-    # lax.map, not vmap: each design's freqresp then keeps its cheap modal path (a vmapped
-    # freqresp would also evaluate the fallback solve path for every design)
+    # one vmapped call: the default freqresp path is the same for every design
     @jax.jit
     def evaluate(k, c, c1):
         def one(x):
             p = with_design(base, *x)
             return fd_loss(p), fd_constraints(p)
 
-        return jax.lax.map(one, (k, c, c1))
+        return jax.vmap(one)((k, c, c1))
 
     t0 = time.perf_counter()
     L, G = jax.block_until_ready(

@@ -69,8 +69,9 @@ def test_freqresp_matches_scipy():
     np.testing.assert_allclose(lti.freqresp(sys, OMEGA)[0, 0], h, rtol=1e-10)
 
 
-def test_defective_matrix_falls_back_to_solve():
-    # a Jordan block: the eigenvector matrix is singular, the modal path is meaningless
+def test_defective_matrix_exact_on_auto_and_refused_by_modal():
+    # a Jordan block: the eigenvector matrix is singular, the modal path is meaningless; the
+    # Hessenberg path (auto) needs no eigenvectors
     A = np.array([[-1.0, 1.0, 0.0], [0.0, -1.0, 1.0], [0.0, 0.0, -1.0]])
     sys = lti.StateSpace(A, np.ones((3, 1)), np.array([[1.0, 2.0, 3.0]]))
     ref = lti.freqresp(sys, OMEGA, method="solve")
@@ -89,9 +90,43 @@ def test_defective_matrix_falls_back_to_solve():
     fd = (loss(1.0 + 1e-6) - loss(1.0 - 1e-6)) / 2e-6
     assert np.isfinite(g)
     np.testing.assert_allclose(g, fd, rtol=1e-6)
+    # an explicit modal request never returns the meaningless residue sum as a number
+    with pytest.raises(Exception, match="too ill-conditioned"):
+        jax.block_until_ready(lti.freqresp(sys, OMEGA, method="modal"))
 
 
-def test_batched_auto_mixes_paths_per_system():
+def test_near_defective_auto_matches_solve_where_modal_degrades():
+    # two eigenvalues d apart behind a random rotation: cond(V) ~ 2/d. The modal residue sum
+    # loses accuracy like eps·cond(V) (and refuses past MODAL_COND_LIMIT); the Hessenberg path
+    # does not depend on V at all.
+    rng = np.random.default_rng(7)
+    w = np.geomspace(100.0, 1000.0, 200)
+    Q, _ = np.linalg.qr(rng.normal(size=(4, 4)))
+    B, C = rng.normal(size=(4, 1)), rng.normal(size=(1, 4))
+    for d in (1e-2, 1e-4, 1e-6, 1e-8):
+        J = np.array([[-1.0, 1, 0, 0], [0, -1 - d, 1, 0], [0, 0, -3, 2], [0, 0, -2, -3]])
+        sys = lti.StateSpace(Q @ J @ Q.T, B, C)
+        ref = np.asarray(lti.freqresp(sys, w, method="solve"))
+        H = np.asarray(lti.freqresp(sys, w))
+        assert np.max(np.abs(H - ref) / np.abs(ref)) < 1e-10, d
+        _, V = np.linalg.eig(np.asarray(sys.A))
+        if np.linalg.cond(V) < lti.MODAL_COND_LIMIT:
+            Hm = np.asarray(lti.freqresp(sys, w, method="modal"))
+            assert np.max(np.abs(Hm - ref) / np.abs(ref)) < 1e-10, d
+        else:
+            with pytest.raises(Exception, match="too ill-conditioned"):
+                jax.block_until_ready(lti.freqresp(sys, w, method="modal"))
+
+        # and its gradient agrees with the solve path's (implicit differentiation of both)
+        def loss(A, method):
+            s = lti.StateSpace(A, B, C)
+            return jnp.sum(jnp.abs(lti.freqresp(s, w[:20], method=method)) ** 2)
+
+        ga, gs = (jax.grad(loss)(jnp.asarray(sys.A), m) for m in ("auto", "solve"))
+        np.testing.assert_allclose(ga, gs, rtol=1e-8, atol=1e-12 * np.max(np.abs(gs)))
+
+
+def test_batched_auto_exact_for_every_system():
     good = random_stable(3, m=1, p=1)
     A_bad = np.array([[-2.0, 1.0, 0, 0], [0, -2.0, 0, 0], [0, 0, -1.0, 0], [0, 0, 0, -3.0]])
     bad = lti.StateSpace(A_bad, good.B, good.C, good.D)
@@ -101,7 +136,7 @@ def test_batched_auto_mixes_paths_per_system():
     np.testing.assert_allclose(H[1], lti.freqresp(bad, OMEGA, method="solve"), rtol=1e-10)
 
 
-@pytest.mark.parametrize("method", ["modal", "solve"])
+@pytest.mark.parametrize("method", ["auto", "modal", "solve"])
 def test_freqresp_gradient_matches_finite_differences(method):
     sys = random_stable(4)
 
