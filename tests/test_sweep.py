@@ -7,6 +7,8 @@ import os
 import signal
 import subprocess
 import sys
+import threading
+import time
 from pathlib import Path
 
 import jax
@@ -16,7 +18,7 @@ import pytest
 import xarray as xr
 
 from maglev_jax import sweep as sweep_module
-from maglev_jax.sweep import open_store, sweep
+from maglev_jax.sweep import SweepStalledError, open_store, sweep
 
 HELPERS = Path(__file__).resolve().parent / "sweep_helpers"
 sys.path.insert(0, str(HELPERS))
@@ -143,8 +145,12 @@ def test_sigkill_then_resume_equals_uninterrupted_run(tmp_path, reference):
     assert chunk_files(store) == ["chunk_000000.npz", "chunk_000001.npz"]
     assert (store / "meta.json").exists()
 
+    lock = json.loads((store / ".lock").read_text())  # left by the killed writer
+    assert lock["host"] and lock["pid"] > 0 and lock["since"]
     calls = []
-    ds = run_shared(store=store, on_chunk=lambda i, n: calls.append(i))
+    with pytest.warns(RuntimeWarning, match=rf"took over the stale lock.*pid {lock['pid']}"):
+        ds = run_shared(store=store, on_chunk=lambda i, n: calls.append(i))
+    assert not (store / ".lock").exists()
     assert ds.attrs["chunks_loaded"] == 2 and ds.attrs["chunks_computed"] == N_CHUNKS - 2
     assert calls == [2]
     assert chunk_files(store) == [f"chunk_{i:06d}.npz" for i in range(N_CHUNKS)]
@@ -297,3 +303,102 @@ def test_failed_trace_leaves_the_store_reusable(tmp_path, reference):
         sweep(lambda speed, seed: [speed], sweep_cases.AXES, store=store, progress=False)
     assert not (store / "meta.json").exists()
     xr.testing.assert_equal(run_shared(store=store), reference)
+
+
+# ---- the watchdog
+
+GATE = threading.Event()  # closed: chunk 2 of gated_case blocks
+
+
+def _gated(x):
+    if np.any(x >= 4.0):  # chunk 2 of arange(6) in chunks of 2
+        GATE.wait(timeout=30)  # the test opens it; 30 s bounds a broken watchdog
+    return 2.0 * x
+
+
+def gated_case(x):
+    shape = jax.ShapeDtypeStruct(x.shape, x.dtype)
+    return {"y": jax.pure_callback(_gated, shape, x, vmap_method="broadcast_all")}
+
+
+def test_watchdog_raises_on_a_stalled_chunk_and_a_rerun_resumes(tmp_path):
+    store, axes = tmp_path / "store", {"x": np.arange(6.0)}
+    GATE.clear()
+    t0 = time.perf_counter()
+    with pytest.raises(SweepStalledError) as err:
+        sweep(gated_case, axes, chunk_size=2, store=store, progress=False, watchdog_s=1.0)
+    assert time.perf_counter() - t0 < 8
+    e = err.value
+    assert isinstance(e, TimeoutError)
+    assert (e.chunk, e.n_chunks, e.chunks_saved, e.store, e.watchdog_s) == (2, 3, 2, str(store), 1)
+    assert 1.0 <= e.elapsed_s < 5
+    for part in (
+        "chunk 2 (0-based) of 3",
+        repr(str(store)),
+        "saved",
+        "rerun",
+        "resumes",
+        "watchdog_s=1",
+        "cannot be cancelled",
+        "Watchdog",
+    ):
+        assert part in str(e), part
+    assert chunk_files(store) == ["chunk_000000.npz", "chunk_000001.npz"]  # saved before
+    assert not (store / ".lock").exists()
+    GATE.set()  # the stuck computation finishes in its abandoned thread; nothing is saved
+    ds = sweep(gated_case, axes, chunk_size=2, store=store, progress=False, watchdog_s=1.0)
+    assert ds.attrs["chunks_loaded"] == 2 and ds.attrs["chunks_computed"] == 1
+    np.testing.assert_array_equal(ds["y"].values, 2.0 * np.arange(6.0))
+    xr.testing.assert_equal(open_store(store), ds)
+
+
+def _boom(x):
+    raise ValueError("boom in chunk")
+
+
+def test_error_in_a_chunk_reaches_the_caller():
+    def case(x):
+        return {
+            "y": jax.pure_callback(
+                _boom, jax.ShapeDtypeStruct(x.shape, x.dtype), x, vmap_method="broadcast_all"
+            )
+        }
+
+    with pytest.raises(Exception, match="boom in chunk"):
+        sweep(case, {"x": [1.0, 2.0]}, progress=False, watchdog_s=30.0)
+
+
+@pytest.mark.parametrize("bad", [0, -1.0, float("nan"), float("inf"), "10", True])
+def test_bad_watchdog_is_refused(bad):
+    with pytest.raises(ValueError, match="watchdog_s must be a positive, finite number"):
+        sweep(good_fn, {"speed": [1.0]}, progress=False, watchdog_s=bad)
+
+
+def test_watchdog_default_and_environment(monkeypatch):
+    env = "MAGLEV_SWEEP_WATCHDOG_S"
+    monkeypatch.delenv(env, raising=False)
+    assert sweep(good_fn, {"speed": [1.0]}, progress=False).attrs["watchdog_s"] == 600.0
+    monkeypatch.setenv(env, "2.5")
+    assert sweep(good_fn, {"speed": [1.0]}, progress=False).attrs["watchdog_s"] == 2.5
+    assert (
+        sweep(good_fn, {"speed": [1.0]}, progress=False, watchdog_s=None).attrs["watchdog_s"] == 0.0
+    )  # the argument wins; 0 = off
+    monkeypatch.setenv(env, "off")
+    assert sweep_module._resolve_watchdog(sweep_module._WATCHDOG_DEFAULT) is None
+    for bad in ("soon", "-3"):
+        monkeypatch.setenv(env, bad)
+        with pytest.raises(ValueError, match=env):
+            sweep(good_fn, {"speed": [1.0]}, progress=False)
+
+
+def test_thread_local_jax_config_reaches_the_chunks():
+    # the worker thread does not inherit a jax.enable_x64 context; the inputs are made here
+    with jax.enable_x64(False):
+        ds = sweep(
+            lambda speed: {"y": 2.0 * speed},
+            {"speed": np.arange(5.0)},
+            chunk_size=2,
+            progress=False,
+        )
+    assert ds["y"].dtype == np.float32
+    np.testing.assert_array_equal(ds["y"].values, 2.0 * np.arange(5.0))

@@ -2,11 +2,14 @@
 
 usage: run_sweep.py devices OUT.npz   run the shared sweep on the visible devices, save arrays
        run_sweep.py kill STORE        run it into STORE and SIGKILL this process after 2 chunks
+       run_sweep.py hold STORE GO     run make_scaled_case(2.0) into STORE, holding its lock
+                                      after chunk 0 until the file GO exists (at most 60 s)
 """
 
 import os
 import signal
 import sys
+import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -38,6 +41,16 @@ def main(mode: str, target: str) -> None:
 
         sweep(sweep_cases.ride_case, sweep_cases.AXES, store=target, on_chunk=on_chunk, **common)
         raise SystemExit("sweep finished without being killed")
+    elif mode == "hold":
+        go = Path(sys.argv[3])
+
+        def hold(i, n_chunks):
+            deadline = time.monotonic() + 60
+            while i == 0 and not go.exists() and time.monotonic() < deadline:
+                time.sleep(0.02)
+
+        case = sweep_cases.make_scaled_case(2.0)
+        sweep(case, sweep_cases.AXES, store=target, on_chunk=hold, **common)
     else:
         raise SystemExit(f"unknown mode {mode!r}")
 
