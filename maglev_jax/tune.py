@@ -37,6 +37,34 @@ Bounds: exact, by reparametrisation
     bound, which is then also its scale s), because T⁻¹ is infinite on the bound. Near a bound
     ∂x/∂u → 0, so start inside when you can. ``None`` (or ±inf) means no bound on that side.
 
+Bounds the parameter class refuses: checked before the start
+    The free values are written into the parameters with the class's validated
+    ``params.replace(...)`` (the package's parameter Modules,
+    :class:`maglev_jax._params.ParamModule`; any other ``equinox.Module`` gets ``eqx.tree_at``,
+    which validates nothing, and none of the probes below), so the start and
+    the returned ``params`` — concrete values — pass the same checks as construction (inside the
+    compiled step the values are traced and the checks are skipped, as construction does). So
+    that a run cannot wander into values the class refuses, ``minimize`` first probes the
+    class's own validation where the reparametrisation can reach, and refuses (``ValueError``
+    naming the field, the bound and the class's own message) bounds that admit a refused value:
+
+    - ``params0`` itself (``params0.replace()``): e.g. a negative stiffness set with ``tree_at``;
+    - each finite bound, one field at a time (the others at ``params0``): the maps reach the
+      bound exactly (the clip, and σ or softplus rounding to 0 or 1), so e.g.
+      ``free={"k2": (-1e5, 5e5)}`` or ``(0.0, 5e5)`` is refused for a stiffness that must be
+      > 0 — give a small positive lower bound instead;
+    - each open side (``None``): the map is unbounded there (x → ±∞), and no finite probe can
+      prove that safe, so it is probed at x0 ∓ 10⁶·max(|x0|, 1), a value past zero and far past
+      any physical range: this catches the checks of this package (signs: > 0, ≥ 0; ranges such
+      as a fraction in [0, 0.99]; orderings against other fields), so e.g. ``(None, 5e5)`` for a
+      stiffness or ``(0.0, None)`` for a fraction is refused;
+    - with 2 … 8 free fields, every corner of the box (each field at one end, probes as above),
+      so that an ordering between two free fields (``car_end`` ≤ ``car_pitch``/2) is caught.
+
+    Not caught: a value refused only strictly inside the bounds, or only beyond the open-side
+    probe (no check of this package is of either kind); the returned ``params`` is validated
+    anyway, and a refusal there is a ``ValueError`` that says so.
+
 Constraints: augmented Lagrangian (Nocedal & Wright, *Numerical Optimization*, §17.4)
     ``constraints`` is a callable ``g(params) -> array`` or a tuple of them; the design is
     feasible when every entry is ≤ 0. With m entries g_j in all and multipliers λ_j ≥ 0, outer
@@ -110,6 +138,7 @@ from __future__ import annotations
 
 import collections
 import dataclasses
+import itertools
 import math
 import warnings
 from collections.abc import Callable, Mapping
@@ -121,6 +150,8 @@ import jax.numpy as jnp
 import numpy as np
 import optax
 
+from ._params import ParamModule
+
 __all__ = ["minimize", "TuneResult", "default_optimizer"]
 
 _NUDGE = 1e-6  # relative distance a start on a bound is moved inside
@@ -129,6 +160,8 @@ _MU_MAX = 1e8
 _MU_GROWTH = 4.0
 _SHRINK = 0.25  # V must fall below this fraction of the last round's, or mu grows
 _WINDOW = 5  # steps over which the relative change of L_A is measured
+_FAR = 1e6  # an open side is probed at x0 -/+ _FAR * max(|x0|, 1)
+_MAX_CORNER_FIELDS = 8  # up to this many free fields, every corner of the box is probed
 
 
 class TuneResult(eqx.Module):
@@ -318,11 +351,23 @@ def _make_transform(name: str, x0: float, bounds: Any) -> _Transform:
 # --------------------------------------------------------------------------------------------
 
 
+def _class_name(obj: Any) -> str:
+    return f"{type(obj).__module__}.{type(obj).__qualname__}"
+
+
 def _check_params0(params0: Any) -> tuple[str, ...]:
     if not isinstance(params0, eqx.Module):
         raise TypeError(
             f"params0 must be an equinox.Module of float fields; got {type(params0).__name__}"
         )
+    if isinstance(params0, ParamModule):
+        try:
+            params0.replace()  # the class's own checks on the start as given
+        except ValueError as e:
+            raise ValueError(
+                f"params0 is refused by {_class_name(params0)}: {e} (was it changed with "
+                "eqx.tree_at, which skips the checks? use params.replace(...))"
+            ) from e
     return tuple(f.name for f in dataclasses.fields(params0))
 
 
@@ -332,12 +377,18 @@ def _check_free(free: Any, params0: Any, fields: tuple[str, ...]) -> dict[str, _
             "free must be a non-empty dict field name -> (lower, upper); "
             f"got {free!r} (fields of {type(params0).__name__}: {', '.join(fields)})"
         )
+    static = {f.name for f in dataclasses.fields(params0) if f.metadata.get("static", False)}
     out = {}
     for name, bounds in free.items():
         if name not in fields:
             raise ValueError(
                 f"free: {name!r} is not a field of {type(params0).__name__}; "
                 f"fields: {', '.join(fields)}"
+            )
+        if name in static:
+            raise ValueError(
+                f"free: {name!r} is a static field of {type(params0).__name__} (structure, not "
+                "a differentiable value) and cannot be tuned"
             )
         value = getattr(params0, name)
         try:
@@ -355,6 +406,62 @@ def _check_free(free: Any, params0: Any, fields: tuple[str, ...]) -> dict[str, _
             raise ValueError(f"free: params0.{name} = {x0!r} must be finite")
         out[name] = _make_transform(name, x0, bounds)
     return out
+
+
+def _fmt(v: float | None) -> str:
+    return "None" if v is None else repr(v)
+
+
+def _probes(x0: float, t: _Transform) -> tuple[tuple[float, str], tuple[float, str]]:
+    """(value, description) of the low and the high end the map of ``t`` can reach."""
+    far = _FAR * max(abs(x0), 1.0)
+    if t.lo is not None:
+        low = (t.lo, f"its lower bound {t.lo!r}")
+    else:
+        low = (x0 - far, f"its open lower bound (None: unbounded below; probed at {x0 - far:.6g})")
+    if t.hi is not None:
+        high = (t.hi, f"its upper bound {t.hi!r}")
+    else:
+        high = (x0 + far, f"its open upper bound (None: unbounded above; probed at {x0 + far:.6g})")
+    return low, high
+
+
+def _check_bounds_admissible(params0: Any, transforms: Mapping[str, _Transform]) -> None:
+    """Refuse bounds that admit a value the class of ``params0`` refuses (module docstring:
+    Bounds the parameter class refuses). Only for a :class:`ParamModule` (validated replace)."""
+    if not isinstance(params0, ParamModule):
+        return
+    cls = _class_name(params0)
+    ends = {}
+    for name, t in transforms.items():
+        x0 = float(np.asarray(getattr(params0, name)))
+        ends[name] = _probes(x0, t)
+        for value, what in ends[name]:
+            try:
+                params0.replace(**{name: value})
+            except ValueError as e:
+                raise ValueError(
+                    f"free[{name!r}] = ({_fmt(t.lo)}, {_fmt(t.hi)}): {what} admits "
+                    f"{name} = {value:.6g}, which {cls} refuses ({e}); bound {name} to values "
+                    "the class accepts"
+                ) from e
+    names = tuple(transforms)
+    if not 2 <= len(names) <= _MAX_CORNER_FIELDS:
+        return
+    for corner in itertools.product(*(ends[n] for n in names)):
+        changes = {n: value for n, (value, _) in zip(names, corner, strict=True)}
+        try:
+            params0.replace(**changes)
+        except ValueError as e:
+            box = ", ".join(
+                f"{n!r}: ({_fmt(transforms[n].lo)}, {_fmt(transforms[n].hi)})" for n in names
+            )
+            shown = ", ".join(f"{n} = {v:.6g}" for n, v in changes.items())
+            raise ValueError(
+                f"free = {{{box}}}: the bounds admit the combination {shown} (each field at an "
+                f"end of its bound; open ends probed far out), which {cls} refuses ({e}); "
+                "tighten the bounds"
+            ) from e
 
 
 def _check_constraints(constraints: Any) -> tuple[Callable, ...]:
@@ -495,7 +602,9 @@ def minimize(
             ``heave2dof.Params.ga_urban_maglev()``); its free fields must be scalars.
         free: dict field name -> ``(lower, upper)`` bounds in the field's units (e.g. [N/m] for
             ``k2``); either may be ``None`` (one-sided or unbounded). Held exactly by the
-            reparametrisation of the module docstring. Fields not named are frozen.
+            reparametrisation of the module docstring. Fields not named are frozen. For the
+            package's parameter Modules, bounds that admit a value the class refuses are an
+            error before the start (module docstring, "Bounds the parameter class refuses").
         optimizer: optax transformation for the reparametrised problem (default
             ``optax.lbfgs()`` with its zoom line search).
         steps: maximum steps per inner run (per outer round with constraints).
@@ -513,13 +622,19 @@ def minimize(
 
     Raises:
         TypeError / ValueError naming the argument: a ``free`` name that is not a field (the
-        fields are listed), lower ≥ upper, a non-scalar free field, a start outside its bounds,
-        a ``loss`` that does not return a 0-d float array or is not finite at ``params0``.
+        fields are listed) or is a static one, lower ≥ upper, a non-scalar free field, a start
+        outside its bounds, a ``loss`` that does not return a 0-d float array or is not finite
+        at ``params0``; for the package's parameter Modules also a ``params0`` its class
+        refuses and bounds that admit a value the class refuses (a finite bound such as
+        ``k2 >= -1e5`` for a stiffness that must be > 0, an open side past a sign or range
+        limit, a corner of the box past an ordering limit: module docstring, "Bounds the
+        parameter class refuses").
     """
     if not callable(loss):
         raise TypeError(f"loss must be callable as loss(params) -> scalar; got {loss!r}")
     fields = _check_params0(params0)
     transforms = _check_free(free, params0, fields)
+    _check_bounds_admissible(params0, transforms)
     cons = _check_constraints(constraints)
     _check_options(optimizer, steps, tol, penalty, outer_rounds, progress)
     steps, outer_rounds, tol, penalty = int(steps), int(outer_rounds), float(tol), float(penalty)
@@ -528,10 +643,19 @@ def minimize(
     dtype = jnp.result_type(float)
     opt = default_optimizer() if optimizer is None else optimizer
 
-    def replace_free(p, x):
-        return eqx.tree_at(
-            lambda q: tuple(getattr(q, n) for n in names), p, tuple(x[i] for i in range(len(x)))
-        )
+    if isinstance(params0, ParamModule):
+
+        def replace_free(p, x):  # through the constructor: validated when concrete
+            return p.replace(**{n: x[i] for i, n in enumerate(names)})
+
+    else:  # a plain equinox Module: no validated replace to call
+
+        def replace_free(p, x):
+            return eqx.tree_at(
+                lambda q: tuple(getattr(q, n) for n in names),
+                p,
+                tuple(x[i] for i in range(len(x))),
+            )
 
     x_start = jnp.asarray([t.x0 for t in tfs], dtype=dtype)
     dyn, static = eqx.partition(replace_free(params0, x_start), eqx.is_array)
@@ -751,7 +875,14 @@ def minimize(
         warnings.warn(f"tune.minimize stopped: {reason}", RuntimeWarning, stacklevel=2)
 
     x_final = jnp.asarray(x_last, dtype=dtype)  # exactly the last recorded iterate
-    params = build(x_final, dyn)
+    try:
+        params = build(x_final, dyn)  # concrete: the class's checks run
+    except ValueError as e:
+        raise ValueError(
+            f"tune.minimize: the tuned params {_format_params(names, x_last)} are refused by "
+            f"{_class_name(params0)} ({e}); the bounds admit it (a value refused inside the "
+            f"bounds or past the open-side probe, module docstring); run stopped: {reason}"
+        ) from e
     f_final, g_final = evaluate(x_final, dyn)
     counter.loss += 1
     jax.effects_barrier()

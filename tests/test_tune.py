@@ -15,7 +15,10 @@ import pytest
 import scipy.optimize
 
 from maglev_jax import tune
-from maglev_jax.models import heave2dof
+from maglev_jax._checks import check_positive, is_concrete
+from maglev_jax._params import ParamModule
+from maglev_jax.guideway import girders
+from maglev_jax.models import eds_takeoff, heave2dof, intercar_curving
 
 matplotlib.use("Agg")
 
@@ -380,3 +383,119 @@ def test_heave2dof_secondary_tuning_smoke():
         assert np.all((res.param_history[name] >= lo) & (res.param_history[name] <= hi))
     for name in ("m1", "m2", "k1", "c1"):
         assert float(getattr(res.params, name)) == float(getattr(p0, name))
+
+
+# ---------------------------------------------------------------- bounds the class refuses
+
+
+class Checked(ParamModule):
+    """A validated design: x > 0 and x not within 0.1 of 2 (a hole strictly inside any bound)."""
+
+    x: jax.Array = eqx.field(converter=_f)
+    y: jax.Array = eqx.field(converter=_f)
+
+    def __check_init__(self):
+        check_positive("x", self.x)
+        if is_concrete(self.x) and abs(float(self.x) - 2.0) < 0.1:
+            raise ValueError(f"x must not lie within 0.1 of 2; got {float(self.x)}")
+
+
+def _heave_loss(traced):
+    omega = 2 * jnp.pi * jnp.linspace(0.3, 3.0, 12)
+
+    def loss(p):
+        traced.append(True)  # Python side effect: runs when the loss is traced
+        h = heave2dof.freqresp_guideway(p, omega, outputs=("carbody_acc",))[0, 0]
+        return jnp.sum(jnp.abs(h) ** 2)
+
+    return loss
+
+
+@pytest.mark.parametrize(
+    "free, match",
+    [
+        # the brief's case: a lower bound that admits a negative stiffness
+        (
+            {"k2": (-1e5, 5e5)},
+            r"free\['k2'\] = \(-100000.0, 500000.0\): its lower bound -100000.0 admits "
+            r"k2 = -100000, which maglev_jax.models.heave2dof.Params refuses "
+            r"\(k2 must be finite and > 0",
+        ),
+        ({"k2": (0.0, 5e5)}, r"free\['k2'\].*lower bound 0.0 admits k2 = 0.*k2 must be"),
+        ({"k2": (None, 5e5)}, r"free\['k2'\] = \(None, 500000.0\): its open lower bound"),
+        ({"k2": (1e5, 5e5), "c2": (-1.0, 1e5)}, r"free\['c2'\].*c2 must be finite and >= 0"),
+        ({"k2": (1e5, None), "c2": (None, 1e5)}, r"free\['c2'\].*open lower bound.*c2 must"),
+    ],
+)
+def test_bounds_admitting_refused_values_are_refused_before_the_start(free, match):
+    traced = []
+    with pytest.raises(ValueError, match=match):
+        tune.minimize(_heave_loss(traced), heave2dof.Params.ga_urban_maglev(), free=free)
+    assert not traced  # refused before the loss was ever evaluated
+
+
+def test_open_bounds_the_class_accepts_run():
+    # c2 >= 0, finite: (0, None) admits nothing the class refuses; the start is on the bound
+    traced = []
+    res = tune.minimize(
+        _heave_loss(traced),
+        heave2dof.Params.ga_urban_maglev(),
+        free={"k2": (1e5, None), "c2": (0.0, None)},
+        steps=5,
+        progress=False,
+    )
+    assert traced and isinstance(res.params, heave2dof.Params)
+    assert float(res.params.k2) >= 1e5 and float(res.params.c2) >= 0.0
+
+
+def test_open_side_past_a_range_limit_is_refused():
+    p = eds_takeoff.Params.ga_urban_maglev()
+    with pytest.raises(ValueError, match=r"free\['lsm_share'\].*open upper bound.*lsm_share must"):
+        tune.minimize(lambda q: q.lsm_share**2, p, free={"lsm_share": (0.1, None)})
+    with pytest.raises(ValueError, match=r"free\['lsm_share'\].*upper bound 1.0 admits"):
+        tune.minimize(lambda q: q.lsm_share**2, p, free={"lsm_share": (0.1, 1.0)})
+
+
+def test_corner_of_the_box_past_an_ordering_limit_is_refused():
+    p = intercar_curving.Params.kimm_urban()  # car_end 6 m <= car_pitch/2 = 6.5 m
+
+    def loss(q):
+        return (q.car_end - 5.0) ** 2 + (q.car_pitch - 13.0) ** 2
+
+    # each end alone is fine with the other field at its start (6.4 <= 6.5; 6 <= 6.25), but the
+    # box holds car_end = 6.4 with car_pitch = 12.5, which the class refuses
+    free = {"car_end": (4.0, 6.4), "car_pitch": (12.5, 14.0)}
+    with pytest.raises(ValueError, match=r"the bounds admit the combination car_end = 6.4, "):
+        tune.minimize(loss, p, free=free, progress=False)
+    res = tune.minimize(
+        loss, p, free={"car_end": (4.0, 6.2), "car_pitch": (12.5, 14.0)}, progress=False
+    )
+    assert res.converged and abs(float(res.params.car_end) - 5.0) < 1e-5
+
+
+def test_params0_the_class_refuses_is_refused():
+    bad = eqx.tree_at(lambda q: q.k2, heave2dof.Params.ga_urban_maglev(), -1.0)  # bypasses checks
+    with pytest.raises(ValueError, match=r"params0 is refused by .*heave2dof.Params: k2 must"):
+        tune.minimize(_heave_loss([]), bad, free={"c2": (0.0, 1e5)})
+
+
+def test_static_field_cannot_be_free():
+    g = girders.RigidGirders.transrapid()
+    with pytest.raises(ValueError, match=r"free: 'n_girders' is a static field of RigidGirders"):
+        tune.minimize(lambda q: q.mass**2, g, free={"n_girders": (1, 5)})
+
+
+def test_tuned_values_go_through_the_class_validation():
+    def loss(p):
+        return (p.x - 2.0) ** 2 + (p.y - 1.0) ** 2
+
+    # x = 0 is refused at the bound: caught before the start
+    with pytest.raises(ValueError, match=r"free\['x'\].*lower bound 0.0 admits x = 0.*x must be"):
+        tune.minimize(loss, Checked(1.0, 0.0), free={"x": (0.0, 5.0), "y": FREE_XY["y"]})
+    # a value refused only strictly inside the bounds is not probed: the concrete result is
+    # rebuilt through the constructor and refused, saying so (module docstring)
+    with pytest.raises(ValueError, match=r"the tuned params \{'x': 2.*refused by .*Checked"):
+        tune.minimize(loss, Checked(1.0, 0.0), free={"x": (0.5, 5.0)}, progress=False)
+    res = tune.minimize(lambda p: (p.x - 3.0) ** 2, Checked(1.0, 0.0), free={"x": (0.5, 5.0)},
+                        progress=False)  # fmt: skip
+    assert isinstance(res.params, Checked) and abs(float(res.params.x) - 3.0) < 1e-6

@@ -96,6 +96,7 @@ import jax.numpy as jnp
 
 from .. import lti
 from .._checks import as_float, check_finite, check_positive
+from .._params import ParamModule
 from ..magnets import ems as magnet_ems
 from ..magnets.ems import EMSMagnetParams
 
@@ -144,7 +145,7 @@ LOOP_INPUTS = ("rail", "force")
 LOOP_OUTPUTS = ("gap", "magnet_acc", "current", "voltage")
 
 
-class ControllerParams(eqx.Module):
+class ControllerParams(ParamModule):
     r"""Gains, observer constants and gain scaling of the gap controller (Table 4; module
     docstring). Every field is a float array.
 
@@ -407,7 +408,7 @@ def static_stiffness(magnet: EMSMagnetParams, ctrl: ControllerParams, mass) -> j
 # --------------------------------------------------------------------------------------------
 
 
-class SingleMagnetArgs(eqx.Module):
+class SingleMagnetArgs(ParamModule):
     r"""Arguments of :func:`vector_field`: the magnet, the controller, the carried ``mass`` [kg]
     and the (constant) excitation: rail displacement ``rail`` [m] (up) and upward external
     force ``force`` [N]. ``rail`` and ``force`` are scalar fields, so ``lti.linearize(...,

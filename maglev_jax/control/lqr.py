@@ -50,8 +50,10 @@ Method (forward).
    Lyapunov equation solved in Kronecker form
    :math:`(I \otimes A_{cl}^\top + A_{cl}^\top \otimes I)\,\mathrm{vec}\,\Delta S
    = -\mathrm{vec}\,F(S)` — an :math:`n^2 \times n^2` dense solve, intended for n ≲ 10 (the
-   size of the suspension/levitation models here). A step is kept only if it is finite and does
-   not increase the residual.
+   size of the suspension/levitation models here) and refused above :data:`MAX_STATES` = 50
+   states (its memory grows as n⁴: 50 MB at n = 50, 800 MB at n = 100; use
+   ``scipy.linalg.solve_continuous_are`` outside jit for large models). A step is kept only if
+   it is finite and does not increase the residual.
 
 Why not Laub's Schur method (what SciPy and SLICOT use)? JAX has no *ordered* real Schur
 decomposition, and ``eig``-based subspace selection is neither jit/vmap-friendly on every backend
@@ -71,8 +73,10 @@ a Lyapunov equation for :math:`dS` (solvable because :math:`A_{cl}` is Hurwitz).
 then differentiate through ordinary JAX operations (``E`` through ``jnp.linalg.eigvals``, whose
 JVP assumes distinct eigenvalues). The forward iteration is never differentiated.
 
-Errors. With concrete inputs, bad shapes, a non-symmetric ``Q`` or ``R``, a ``R`` that is not
-positive definite, or a result that is not stabilising (``(A, B)`` not stabilisable, or ``H``
+Errors. Bad shapes, no state (n = 0), no input (m = 0) or more than :data:`MAX_STATES` states
+raise ``ValueError`` always (shapes are static, so also under ``jit``). With concrete inputs,
+a non-symmetric ``Q`` or ``R``, a ``R`` that is not positive definite, or a result that is not
+stabilising (``(A, B)`` not stabilisable, or ``H``
 with eigenvalues on the imaginary axis) raise ``ValueError`` naming the argument or the cause.
 Under ``jit``/``vmap``/``grad`` only the shape checks run: a failed problem then returns a ``K``
 and ``S`` that may be non-finite or non-stabilising, and ``E`` (or ``S``'s finiteness) shows it —
@@ -102,12 +106,18 @@ from jax import lax
 from .._checks import check_finite, is_concrete
 from .._linalg import balance
 
-__all__ = ["lqr", "care", "SIGN_MAX_ITER", "NEWTON_KLEINMAN_STEPS"]
+__all__ = ["lqr", "care", "SIGN_MAX_ITER", "NEWTON_KLEINMAN_STEPS", "MAX_STATES"]
 
 #: Upper bound on the sign-function Newton iterations (they converge in ~10–20 when scaled).
 SIGN_MAX_ITER = 100
 #: Newton–Kleinman refinement steps after the sign-function solution.
 NEWTON_KLEINMAN_STEPS = 2
+#: Largest state count n that :func:`care` / :func:`lqr` accept. The Lyapunov solves of the
+#: Newton–Kleinman steps and of the derivative rule (``_lyap``) build the dense n² × n² Kronecker
+#: matrix, n⁴ float64 entries: 50 MB at n = 50 (measured on CPU, one ``care`` call: peak memory
+#: about 135 MB above that of an n = 4 call; n = 64: 134 MB matrix, about 290 MB above; n = 100:
+#: 800 MB, about 2 GB; n = 421 would need a 250 GB matrix). ``vmap`` multiplies it by the batch.
+MAX_STATES = 50
 # Relative tolerance for the symmetry checks of Q and R.
 _SYM_RTOL = 1e-8
 
@@ -127,6 +137,16 @@ def _prepare(A: Any, B: Any, Q: Any, R: Any, N: Any):
     if A.ndim != 2 or A.shape[0] != A.shape[1]:
         raise ValueError(f"A must be a square (n, n) matrix; got shape {A.shape}")
     n = A.shape[0]
+    if n == 0:
+        raise ValueError("A must have at least one state (n >= 1); got shape (0, 0)")
+    if n > MAX_STATES:
+        raise ValueError(
+            f"A has n = {n} states, above MAX_STATES = {MAX_STATES} for lqr/care: its Lyapunov "
+            f"solves build a dense n² × n² = {n * n} × {n * n} matrix ({n**4 * 8 / 1e9:.3g} GB "
+            "in float64, several times that at peak). Outside jit use "
+            "scipy.linalg.solve_continuous_are(A, B, Q, R, s=N) (or control.lqr), or reduce "
+            "the model"
+        )
     if B.ndim == 1 and B.shape[0] == n:
         B = B[:, None]
     if B.ndim != 2 or B.shape[0] != n:
@@ -134,6 +154,11 @@ def _prepare(A: Any, B: Any, Q: Any, R: Any, N: Any):
             f"B must have shape (n, m) with n = {n} rows (A is {n}x{n}); got {B.shape}"
         )
     m = B.shape[1]
+    if m == 0:
+        raise ValueError(
+            f"B must have at least one input column (m >= 1); got shape {B.shape} (no input: "
+            "there is nothing to design, and R would be 0 × 0)"
+        )
     if Q.shape != (n, n):
         raise ValueError(f"Q must have shape ({n}, {n}); got {Q.shape}")
     if R.ndim == 0 and m == 1:
@@ -315,8 +340,10 @@ def care(A: Any, B: Any, Q: Any, R: Any, N: Any = None) -> jax.Array:
     the one making :math:`A - B R^{-1}(B^\top S + N^\top)` Hurwitz (``scipy.linalg.
     solve_continuous_are(A, B, Q, R, s=N)``). ``N`` defaults to zero. Solved by the matrix sign
     function of the Hamiltonian plus Newton–Kleinman refinement; differentiable by implicit
-    differentiation (see the module docstring). Raises ``ValueError`` on bad shapes, non-symmetric
-    ``Q``/``R``, ``R`` not positive definite, or (concrete inputs) no stabilising solution.
+    differentiation (see the module docstring). Raises ``ValueError`` on bad shapes, no state or
+    no input (n = 0 or m = 0), more than :data:`MAX_STATES` = 50 states (the n² × n² Lyapunov
+    solve; use ``scipy.linalg.solve_continuous_are`` outside jit), non-symmetric ``Q``/``R``,
+    ``R`` not positive definite, or (concrete inputs) no stabilising solution.
 
     Units follow the model: with x in [x] and u in [u], Q is in [cost/(s·x²)], R in
     [cost/(s·u²)] and S in [cost/x²] (xᵀ S x is the optimal cost-to-go).
@@ -335,7 +362,8 @@ def lqr(A: Any, B: Any, Q: Any, R: Any, N: Any = None) -> tuple[jax.Array, jax.A
     - ``E`` (n,), complex: the closed-loop eigenvalues of :math:`A - B K` (unordered).
 
     ``B`` may be given as a vector (m = 1) and ``R`` as a scalar when m = 1. Pure, jit-, vmap- and
-    grad-safe; under tracing the stabilisability check is skipped, so inspect ``E``.
+    grad-safe; under tracing the stabilisability check is skipped, so inspect ``E``. Errors as
+    :func:`care` (at most :data:`MAX_STATES` states, n ≥ 1, m ≥ 1).
 
     Units follow the model: ``K`` maps the state's units to the input's ([u/x] per entry, e.g.
     [Pa/m]); ``E`` is in [1/s] (rad/s for its imaginary parts); ``S`` as in :func:`care`.

@@ -68,6 +68,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from maglev_jax._checks import as_float, check_choice, check_finite, check_positive, check_range
+from maglev_jax._params import ParamModule
 
 __all__ = [
     "Alignment",
@@ -116,7 +117,7 @@ class _Path(Protocol):
 # --------------------------------------------------------------------------------------------
 
 
-class Alignment(eqx.Module):
+class Alignment(ParamModule):
     r"""Tangent → clothoid → circular arc → clothoid → tangent, with a cant ramp (PAPERS.md §4).
 
     Layout along ``s`` [m] (key points TS, SC, CS, ST):
@@ -317,7 +318,7 @@ class Alignment(eqx.Module):
 # --------------------------------------------------------------------------------------------
 
 
-class CompoundAlignment(eqx.Module):
+class CompoundAlignment(ParamModule):
     r"""A horizontal alignment made of ``n`` elements of linearly varying curvature — tangents,
     clothoids, circular and compound arcs, curvature steps between them — with a cant ramp
     (PAPERS.md §4: the KIMM 60 m curve is entered through a 200 m-radius arc, a compound curve).
@@ -680,7 +681,7 @@ class CompoundAlignment(eqx.Module):
 # --------------------------------------------------------------------------------------------
 
 
-class SegmentedSwitch(eqx.Module):
+class SegmentedSwitch(ParamModule):
     r"""A segmented switch laid in a curve: rigid straight segments with knees at the joints
     (PAPERS.md §5; Korean switch, paper §1 and Fig. 2).
 

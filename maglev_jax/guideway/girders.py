@@ -78,6 +78,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from maglev_jax._checks import as_float, check_choice, check_positive, is_concrete
+from maglev_jax._params import ParamModule
 
 __all__ = [
     "DIRECTIONS",
@@ -117,7 +118,7 @@ def _is_int(v) -> bool:
     return isinstance(v, int | np.integer) and not isinstance(v, bool)
 
 
-class ModalGirders(eqx.Module):
+class ModalGirders(ParamModule):
     r"""Modal model of flexible girder segments (PAPERS.md §5, eqs. 17–21). Per mode j: the
     segment it lives on, its direction, its half-wave number n (shape ``sin(nπξ/ℓ)``), and its
     modal mass, stiffness and damping (diagonal M̂, K̂, Ĉ). Units: lengths [m], masses [kg],
@@ -358,7 +359,7 @@ def bearing_stiffness_from_compression(load, compression) -> jax.Array:
     return as_float(load) / (2.0 * as_float(compression))
 
 
-class RigidGirders(eqx.Module):
+class RigidGirders(ParamModule):
     r"""Rigid girders (heave, pitch) on a spring–damper bearing at each end (module docstring,
     "Rigid girders on bearings"). Source: PAPERS.md §3 (Hägele & Dignath 2008 §2.2.2).
     Lengths [m], mass [kg], inertia [kg·m²], stiffness [N/m], damping [N·s/m].

@@ -119,6 +119,7 @@ import jax
 import jax.numpy as jnp
 
 from .._checks import as_float, check_choice, check_finite, check_positive
+from .._params import ParamModule
 
 __all__ = [
     "EMSMagnetParams",
@@ -135,7 +136,7 @@ __all__ = [
 SPLIT_READINGS = ("coenergy", "printed")
 
 
-class EMSMagnetParams(eqx.Module):
+class EMSMagnetParams(ParamModule):
     r"""Constants of one EMS electromagnet (EMS switch paper Table 4; PAPERS.md §5), SI units.
 
     Every field is a float array (differentiable) except ``split_reading`` (static). Concrete

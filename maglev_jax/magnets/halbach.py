@@ -115,6 +115,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._checks import as_float, check_choice, check_finite, check_positive, check_range, is_concrete
+from .._params import ParamModule
 
 __all__ = [
     "HalbachParams",
@@ -133,7 +134,7 @@ __all__ = [
 DRAG_READINGS = ("circuit", "printed")
 
 
-class HalbachParams(eqx.Module):
+class HalbachParams(ParamModule):
     r"""Constants of the dual-Halbach EDS force law (GA eqs. 9–10, PAPERS.md §1b), SI units.
 
     Every field is a float array (differentiable) except ``drag_reading`` (static). Concrete

@@ -80,6 +80,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from maglev_jax._checks import as_float, check_positive, check_range, is_concrete
+from maglev_jax._params import ParamModule
 from maglev_jax.guideway.profiles import hermite_lookup, hermite_tangents
 
 __all__ = [
@@ -96,7 +97,7 @@ __all__ = [
 _TABLE_NAMES = ("Q0", "Pc", "Ps", "R0", "Rc", "Rs")
 
 
-class MagnetGeometry(eqx.Module):
+class MagnetGeometry(ParamModule):
     r"""Geometry of one levitation magnet and the stator slots (module docstring for the
     construction). Lengths [m], ``slot_modulation`` [-]; pole and slot counts are static.
 

@@ -37,6 +37,7 @@ import jax.numpy as jnp
 
 from .. import lti
 from .._checks import as_float, check_finite, check_positive, is_concrete
+from .._params import ParamModule
 from ..control.lqr import lqr
 
 __all__ = [
@@ -70,7 +71,7 @@ OUTPUTS = (
 )
 
 
-class Params(eqx.Module):
+class Params(ParamModule):
     r"""Parameters of the active two-dof suspension (Nagai, Moran & Tanaka 1990, Tables 1–2;
     PAPERS.md §2). Every field is a float array.
 

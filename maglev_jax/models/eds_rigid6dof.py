@@ -143,6 +143,7 @@ from .._checks import (
     check_range,
     is_concrete,
 )
+from .._params import ParamModule
 from ..control.propulsion import commanded_motion, lsm_thrust
 from ..guideway.contact import wheel_force
 from ..guideway.profiles import Profile, hermite_lookup, hermite_tangents
@@ -203,7 +204,7 @@ def box_inertia(mass, length, width, height):
     return np.array([m * (b**2 + c**2), m * (a**2 + c**2), m * (a**2 + b**2)]) / 12.0
 
 
-class Params(eqx.Module):
+class Params(ParamModule):
     r"""Parameters of the six-dof vehicle (GA §5.3–5.4, PAPERS.md §1d; assumed values in the module
     docstring and README design notes "Six-dof bodies"), SI units. Float fields are arrays
     (differentiable); ``point_fractions`` is static structure. Concrete values are validated
@@ -370,7 +371,7 @@ def _check_vector3(name, x):
 # --------------------------------------------------------------------------------------------
 
 
-class Command(eqx.Module):
+class Command(ParamModule):
     r"""The LSM's commanded motion (GA eq. 21): ``mode="cruise"``: x_des = x_start + V t,
     v_des = V; ``mode="takeoff"``: x_start plus ``control.propulsion.commanded_motion(t, accel,
     v_cruise)`` (from rest at ``accel`` to ``v_cruise``, kink at v_cruise/accel).

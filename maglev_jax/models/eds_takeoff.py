@@ -37,6 +37,7 @@ import numpy as np
 
 from .. import lti
 from .._checks import as_float, check_positive, check_range, is_concrete
+from .._params import ParamModule
 from ..control.propulsion import commanded_motion, lsm_thrust
 from ..guideway.contact import wheel_force
 from ..magnets import halbach
@@ -60,7 +61,7 @@ __all__ = [
 STATES = ("x", "vx", "z", "vz")
 
 
-class Params(eqx.Module):
+class Params(ParamModule):
     """Surge–heave take-off model of the GA Urban Maglev (GA §5.2–5.4, eqs. 13–21; PAPERS.md
     §1c; module docstring). Float fields are validated when concrete (``ValueError`` naming the
     field)."""

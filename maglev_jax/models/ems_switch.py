@@ -60,6 +60,7 @@ import numpy as np
 
 from .. import lti
 from .._checks import as_float, check_finite, check_positive
+from .._params import ParamModule
 from ..control import ems as ems_control
 from ..guideway import geometry, girders
 from ..magnets import ems
@@ -92,7 +93,7 @@ CALIBRATED_POLE_WIDTH = 0.010
 N_BOGIES = 8
 
 
-class Params(eqx.Module):
+class Params(ParamModule):
     """Vehicle, magnets, controller and switch of the EMS switch paper (Tables 2, 4–6; PAPERS.md
     §5); assumed values and the w_m calibration: module docstring and README design notes ("EMS
     switch calibration")."""
@@ -168,7 +169,7 @@ class Params(eqx.Module):
         return ems.nominal_current(self.magnet, self.bogie_load / (4 * fringe))
 
 
-class Drive(eqx.Module):
+class Drive(ParamModule):
     """How the vehicle moves and what else loads the switch: a constant speed (the paper's case
     2 crossings, or 0 standing) and the swept sine F_a sin(2π(f0 t + ½ r t²)) applied
     vertically and laterally at each segment centre (the paper's case 1, F_a = 1e4 N;

@@ -41,6 +41,7 @@ import jax.numpy as jnp
 
 from .. import lti
 from .._checks import as_float, check_choice, check_finite, check_positive
+from .._params import ParamModule
 
 __all__ = [
     "Params",
@@ -61,7 +62,7 @@ OUTPUTS = ("carbody_acc", "carbody_disp", "gap", "stroke")
 _GA_CARBODY_MASS = {"empty": 9500.0, "half": 13000.0, "full": 16500.0}
 
 
-class Params(eqx.Module):
+class Params(ParamModule):
     r"""Parameters of the two-dof heave model (GA Urban Maglev eqs. 5, 8; PAPERS.md §1a). Every
     field is a float array (differentiable).
 

@@ -110,6 +110,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._checks import as_float, check_finite, check_positive, is_concrete
+from .._params import ParamModule
 from ..guideway import geometry
 from ..magnets import ems
 from ..simulate import Trajectory, simulate
@@ -151,7 +152,7 @@ never imports another model)."""
 _CAR_OF_BOGIE = np.repeat(np.arange(N_CARS), 4)
 
 
-class Params(eqx.Module):
+class Params(ParamModule):
     """Vehicle, magnets, air springs and inter-car damper of the KIMM two-car train
     (PAPERS.md §4; masses from Table 2 of paper 5, PAPERS.md §5; the module docstring and each
     field give every value's source); SI units. Concrete values are validated (``ValueError``
@@ -248,7 +249,7 @@ class Params(eqx.Module):
         return (self.m_bogie + self.m_car / 4) * self.gravity
 
 
-class Drive(eqx.Module):
+class Drive(ParamModule):
     """How the train runs: constant ``speed`` [m/s] (> 0) and the position of car 1's centre on
     the alignment at t = 0, ``start`` [m] (PAPERS.md §4: constant-speed curving runs)."""
 

@@ -78,6 +78,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._checks import as_float, check_finite, check_positive, is_concrete
+from .._params import ParamModule
 from ..guideway import girders as gi
 from ..magnets import transrapid as mt
 from ..simulate import simulate
@@ -134,7 +135,7 @@ def state_names(n_girders: int = 3) -> tuple[str, ...]:
 STATE_NAMES = state_names(3)
 
 
-class Params(eqx.Module):
+class Params(ParamModule):
     r"""Middle section, end-section loads, magnets, air springs and girders. Source: PAPERS.md
     §3 and paper §2.2.4 where given, otherwise assumed (module docstring, per value). Masses
     [kg], inertia [kg·m²], stiffness [N/m], damping [N·s/m], forces [N], lengths [m].
@@ -234,7 +235,7 @@ class Params(eqx.Module):
         return self.m_carbody + 4 * self.m_chassis + 8 * self.m_magnet
 
 
-class Drive(eqx.Module):
+class Drive(ParamModule):
     r"""Constant-speed motion: the middle section's centre is at ``x0 + speed·t`` [m]
     (``speed`` [m/s] > 0, ``x0`` [m] finite). Source: paper §2.2 (constant longitudinal
     velocity)."""
