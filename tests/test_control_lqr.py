@@ -170,6 +170,49 @@ def test_bad_arguments_name_the_argument(kwargs, name):
         lqr(**args)
 
 
+def test_no_state_or_no_input_raises_naming_it():
+    with pytest.raises(ValueError, match=r"^A must have at least one state \(n >= 1\)"):
+        care(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((0, 0)), np.eye(1))
+    with pytest.raises(ValueError, match=r"^A must have at least one state"):
+        lqr(np.zeros((0, 0)), np.zeros((0, 0)), np.zeros((0, 0)), np.zeros((0, 0)))
+    with pytest.raises(ValueError, match=r"^B must have at least one input column \(m >= 1\)"):
+        care(-np.eye(2), np.zeros((2, 0)), np.eye(2), np.zeros((0, 0)))
+    with pytest.raises(ValueError, match=r"^B must have at least one input column"):
+        lqr(-np.eye(2), np.zeros((2, 0)), np.eye(2), np.zeros((0, 0)))
+
+
+def test_state_count_above_the_limit_raises_before_allocating():
+    import importlib
+
+    # the package's ``lqr`` attribute is the function; the module holds the limit
+    lqr_module = importlib.import_module("maglev_jax.control.lqr")
+    limit = lqr_module.MAX_STATES
+    assert limit == 50
+    n = limit + 1
+    A, B, Q, R = -np.eye(n), np.ones((n, 1)), np.eye(n), np.eye(1)
+    msg = (
+        rf"^A has n = {n} states, above MAX_STATES = {limit}.*{n * n} × {n * n}.*"
+        r"solve_continuous_are"
+    )
+    with pytest.raises(ValueError, match=msg):
+        care(A, B, Q, R)
+    with pytest.raises(ValueError, match=msg):
+        lqr(A, B, Q, R)
+    # a shape check: also under jit, where value checks are skipped
+    with pytest.raises(ValueError, match=msg):
+        jax.jit(care)(A, B, Q, R)
+    # n = 421 (a 250 GB Kronecker matrix) is refused at once, not attempted
+    big = 421
+    with pytest.raises(ValueError, match=r"n = 421 states.*177241 × 177241"):
+        care(np.eye(big), np.ones((big, 1)), np.eye(big), np.eye(1))
+    # at the limit it still solves (against SciPy)
+    rng = np.random.default_rng(3)
+    A = rng.standard_normal((limit, limit)) - 8.0 * np.eye(limit)
+    B = rng.standard_normal((limit, 2))
+    S = care(A, B, np.eye(limit), np.eye(2))
+    assert _rel(S, sl.solve_continuous_are(A, B, np.eye(limit), np.eye(2))) < 1e-8
+
+
 def test_non_symmetric_R_raises():
     with pytest.raises(ValueError, match=r"^R must be symmetric"):
         lqr(np.eye(2), np.eye(2), np.eye(2), np.array([[1.0, 0.3], [0.0, 1.0]]))

@@ -147,6 +147,34 @@ def test_weighted_rms_shape_error():
         iso2631.weighted_rms(np.linspace(1, 10, 10), np.ones(9), "Wk")
 
 
+@pytest.mark.parametrize("n_f", [0, 1])
+def test_weighted_rms_empty_or_one_point_grid_raises(n_f):
+    # the trapezoid rule over fewer than 2 frequencies is 0, which used to come back as a_w = 0
+    f = np.linspace(1.0, 10.0, n_f)
+    with pytest.raises(ValueError, match=rf"^f_hz must hold at least 2 frequencies.*got {n_f}"):
+        iso2631.weighted_rms(f, np.ones(n_f), "Wk")
+    with pytest.raises(ValueError, match=r"^f_hz must hold at least 2"):
+        iso2631.weighted_rms(f, np.ones((3, n_f)), "Wb")  # batched PSDs too
+    with pytest.raises(ValueError, match=r"^f_hz must be a 1-D"):
+        iso2631.weighted_rms(np.ones((2, 2)), np.ones((2, 2)), "Wk")
+
+
+def test_elementwise_functions_map_empty_to_empty():
+    # weighting, boundary and vibration_total are elementwise: an empty input is an empty
+    # answer, not a misleading number (unlike a 0 from an integral over an empty grid)
+    for out in (
+        iso2631.weighting(np.zeros(0), "Wk"),
+        iso2631.weighting_magnitude(np.zeros(0), "Wd"),
+        iso2631.boundary(np.zeros(0)),
+        iso2631.vibration_total(np.zeros(0), np.zeros(0), np.zeros(0)),
+    ):
+        assert out.shape == (0,)
+    with pytest.raises(ValueError, match="^acc must hold at least 2 samples"):
+        iso2631.weighted_rms_series(np.zeros(0), 0.01, "Wk")
+    with pytest.raises(ValueError, match="^a_w must be a single value"):
+        iso2631.comfort_label(np.zeros(0))
+
+
 # --- ISO 2631 (1978) boundaries -----------------------------------------------------------
 
 T_H = [24, 16, 8, 4, 2.5, 1, 25 / 60, 16 / 60, 1 / 60]

@@ -153,10 +153,19 @@ def weighting_magnitude(f_hz: Any, name: str, *, variant: str | None = None) -> 
 
 
 def check_psd_grid_hz(f_hz: Any, acc_psd_hz: Any) -> tuple[jnp.ndarray, jnp.ndarray]:
-    """Validate a per-Hz PSD on a 1-D strictly ascending grid; returns both as arrays."""
+    """Validate a per-Hz PSD on a 1-D strictly ascending grid of at least 2 frequencies (the
+    trapezoid rule needs an interval: an empty or one-point grid would integrate to 0); returns
+    both as arrays."""
     f = jnp.asarray(f_hz)
     g = jnp.asarray(acc_psd_hz)
-    if f.ndim != 1 or g.ndim < 1 or g.shape[-1] != f.shape[0]:
+    if f.ndim != 1:
+        raise ValueError(f"f_hz must be a 1-D frequency grid [Hz]; got shape {f.shape}")
+    if f.shape[0] < 2:
+        raise ValueError(
+            "f_hz must hold at least 2 frequencies (the integral over the grid needs an "
+            f"interval; an empty or one-point grid would give 0); got {f.shape[0]}"
+        )
+    if g.ndim < 1 or g.shape[-1] != f.shape[0]:
         raise ValueError(
             "acc_psd_hz must be shaped (..., n_f) with n_f = len(f_hz) and f_hz 1-D; got f_hz "
             f"shape {f.shape}, acc_psd_hz shape {g.shape}"
@@ -173,13 +182,18 @@ def weighted_rms(
     (ISO 2631-1:1997 eq. 1 in the frequency domain; trapezoid rule on the given grid).
 
     Args:
-        f_hz: 1-D strictly ascending frequency grid [Hz] (> 0).
+        f_hz: 1-D strictly ascending frequency grid [Hz] (> 0), at least 2 frequencies.
         acc_psd_hz: one-sided acceleration PSD per Hz on ``f_hz`` [(m/s²)²/Hz], shaped
             ``(..., n_f)``.
         name, variant: the weighting, see :func:`weighting`.
 
     Returns:
         :math:`a_w` [m/s²], shaped ``(...,)``.
+
+    Raises:
+        ValueError naming the argument: ``f_hz`` not 1-D, with fewer than 2 frequencies (an
+        empty grid would silently give 0), not strictly ascending or not > 0; ``acc_psd_hz``
+        not shaped ``(..., n_f)``.
     """
     f, g = check_psd_grid_hz(f_hz, acc_psd_hz)
     w = weighting(f, name, variant=variant)
