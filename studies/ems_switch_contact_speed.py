@@ -3,9 +3,12 @@ that raises it (EMS switch paper case 2, Figs. 17–20; PAPERS.md §5).
 
 1. Crossings at constant speeds (5–25 km/h) in one batched (``vmap``) call of
    ``models.ems_switch.cross``: the maximum lateral gap change of any bogie against speed, and the
-   speed at which it reaches the 13.5 mm contact limit (linear interpolation between speeds).
-   The pole width w_m of eqs. 10–11 (not in the paper) is calibrated against the paper's
-   measured maxima (6.4, 9.8, 18.6 mm at 5, 15, 25 km/h), ``ems_switch.CALIBRATED_POLE_WIDTH``.
+   speed at which it reaches the 13.5 mm contact limit (linear interpolation between speeds;
+   ``null`` in ``summary.json`` where no speed reaches it, with ``contact_free_up_to_kmh``).
+   The pole width w_m of eqs. 10–11 (not in the paper) and the air springs' lateral stiffness
+   (Table 3 missing) are calibrated against the paper's measured maxima (6.4, 9.8, 18.6 mm at
+   5, 15, 25 km/h), ``ems_switch.CALIBRATED_POLE_WIDTH``: those maxima, the contact speed read
+   off the same curve and its trend with speed are fits, not predictions.
 2. The gradient of a smooth maximum of the lateral gap (log-sum-exp over bogies and time,
    temperature 0.5 mm) at 20 km/h with respect to the air springs' lateral stiffness and damping
    and the gap controller's K_z and K_g, by reverse-mode autodiff through the diffrax solve,
@@ -73,22 +76,29 @@ def sweep_speeds(p, speeds_kmh, n_save):
         )
 
     t0 = time.perf_counter()
-    m, ok, gmin = jax.jit(jax.vmap(one))(jnp.asarray(speeds_kmh))
+    m, ok, gmin = jax.block_until_ready(jax.jit(jax.vmap(one))(jnp.asarray(speeds_kmh)))
+    elapsed = time.perf_counter() - t0
     m, ok, gmin = (np.asarray(x) for x in (m, ok, gmin))
-    return m, ok, gmin, time.perf_counter() - t0
+    return m, ok, gmin, elapsed
 
 
-def contact_speed(speeds, max_mm, limit=CONTACT_MM):
+def contact_speed(speeds, max_mm, limit=CONTACT_MM) -> float | None:
     """First speed [km/h] where the max lateral gap reaches ``limit`` (linear interpolation);
-    NaN if it never does in the range."""
+    None if it never does in the range (no contact up to the top speed: written as null in
+    ``summary.json``, with ``contact_free_up_to_kmh``)."""
     above = np.nonzero(max_mm >= limit)[0]
     if above.size == 0:
-        return float("nan")
+        return None
     j = int(above[0])
     if j == 0:
         return float(speeds[0])
     s0, s1, m0, m1 = speeds[j - 1], speeds[j], max_mm[j - 1], max_mm[j]
     return float(s0 + (limit - m0) * (s1 - s0) / (m1 - m0))
+
+
+def contact_note(v, speeds) -> str:
+    """The contact speed as text: "from 18.3 km/h", or "none up to 25 km/h" (no contact)."""
+    return f"none up to {speeds[-1]:g} km/h" if v is None else f"from {v:.1f} km/h"
 
 
 def gradients(p, n_save, fd_names=("k_air_y", "c_air_y", "K_z", "K_g")):
@@ -104,8 +114,8 @@ def gradients(p, n_save, fd_names=("k_air_y", "c_air_y", "K_z", "K_g")):
 
     theta0 = jnp.stack([p.k_air_y, p.c_air_y, p.controller.K_z, p.controller.K_g])
     t0 = time.perf_counter()
-    val, g = jax.jit(jax.value_and_grad(f))(theta0)
-    t_grad = time.perf_counter() - t0
+    val, g = jax.block_until_ready(jax.jit(jax.value_and_grad(f))(theta0))
+    t_grad = time.perf_counter() - t0  # compile and one value-and-gradient evaluation
     fj = jax.jit(f)
     names = ["k_air_y", "c_air_y", "K_z", "K_g"]
     fd = {}
@@ -163,21 +173,21 @@ def main(argv=None):
     m_t, ok_t, gmin_t, t_batch_t = sweep_speeds(tuned, speeds, n_save)
     max_mm_t = 1e3 * m_t
     v_contact_t = contact_speed(speeds, max_mm_t)
-    if np.isnan(v_contact_t):
-        v_contact_t_note = f"no contact up to {speeds[-1]:g} km/h"
-    else:
-        v_contact_t_note = ""
     s = {
         "speeds_kmh": speeds.tolist(),
         "max_lateral_gap_mm": max_mm.tolist(),
         "contact_limit_mm": CONTACT_MM,
         "contact_speed_kmh": v_contact,
+        "contact_speed_note": contact_note(v_contact, speeds),
+        "contact_free_up_to_kmh": float(speeds[-1]) if v_contact is None else None,
         "min_vertical_gap_mm": (1e3 * gmin).tolist(),
         "solver_ok": bool(np.all(ok) and np.all(ok_t)),
         "batch_time_s": t_batch,
         "calibrated": {
             "pole_width_m": float(es.CALIBRATED_POLE_WIDTH),
-            "against": "paper's measured max lateral gaps 6.4, 9.8, 18.6 mm at 5, 15, 25 km/h",
+            "k_air_y_N_per_m": float(p.k_air_y),
+            "against": "paper's measured max lateral gaps 6.4, 9.8, 18.6 mm at 5, 15, 25 km/h "
+            "(least squares over w_m and k_air_y: models.ems_switch.CALIBRATED_POLE_WIDTH)",
         },
         "paper_measured_mm": {str(k): v for k, v in PAPER_MEASURED.items()},
         "gradient_at_20kmh": grads,
@@ -195,7 +205,8 @@ def main(argv=None):
         },  # fmt: skip
         "max_lateral_gap_tuned_mm": max_mm_t.tolist(),
         "contact_speed_tuned_kmh": v_contact_t,
-        "contact_speed_tuned_note": v_contact_t_note,
+        "contact_speed_tuned_note": contact_note(v_contact_t, speeds),
+        "contact_free_up_to_kmh_tuned": float(speeds[-1]) if v_contact_t is None else None,
         "smoke": bool(args.smoke),
     }
     s["total_time_s"] = time.perf_counter() - t_start
@@ -223,7 +234,7 @@ def main(argv=None):
     for i, v in enumerate(speeds):
         print(f"    {v:8.1f}        {max_mm[i]:8.2f}            {max_mm_t[i]:8.2f}       "
               f"{1e3 * gmin[i]:8.2f}")  # fmt: skip
-    print(f"  contact (13.5 mm) from {v_contact:.1f} km/h (paper: about 18 km/h)")
+    print(f"  contact (13.5 mm): {s['contact_speed_note']} (paper: about 18 km/h)")
     g = grads
     print(f"  d(smooth max)/dθ at 20 km/h ({g['grad_time_s']:.1f} s with compile):")
     for k in g["grad"]:
@@ -234,7 +245,7 @@ def main(argv=None):
           f"(from {tp['start']['k_air_y']:.3g}, {tp['start']['c_air_y']:.3g}); smooth max at "
           f"20 km/h {s['tuning']['loss_start_mm']:.2f} -> {s['tuning']['loss_end_mm']:.2f} mm "
           f"({s['tuning']['n_loss_evals']} evaluations, {t_tune:.0f} s)")  # fmt: skip
-    print(f"  re-simulated: contact from {v_contact_t:.1f} km/h {v_contact_t_note}")
+    print(f"  re-simulated: contact {s['contact_speed_tuned_note']}")
     print(f"  wrote {path} and {args.out / 'summary.json'}")
     return s
 

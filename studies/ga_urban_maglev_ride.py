@@ -4,7 +4,9 @@ r"""GA Urban Maglev ride quality (GA paper Fig. 2; PAPERS.md §1a).
 two roughness models — the constrained random walk of 15 m modules (GA eq. 2) and its power-law
 limit A/k², A = 2σ²/L (GA eqs. 3/4), σ = 3 mm — with and without pad averaging over Lp = 3.6 m
 (GA eq. 7), against the ISO 2631 (1978) 1 h and 8 h boundaries; the same for the empty, half-full
-and full vehicle. All load cases × roughness models × pad options are one batched, compiled call.
+and full vehicle. Also the ratio of the two roughness models' band RMS (GA §3.4: "an order of
+magnitude separates them") and the ISO 1 h margin without pad averaging (GA §3.4: above the
+limit). All load cases × roughness models × pad options are one batched, compiled call.
 
 Conventions: roughness PSDs are one-sided temporal per rad/s (the paper's φ divided by 2π,
 ``guideway.spectra.ga_phi_to_one_sided``); car-body acceleration PSD = |H_acc(jω)|²·G_r(ω)
@@ -166,6 +168,12 @@ def summarise(r):
         m: float(np.min(iso["reduced_comfort_1h"] / brms[half, 0, j]))
         for j, m in enumerate(ROUGHNESS)
     }
+    # GA §3.4: "an order of magnitude separates" the power-law and random-walk curves of Fig. 2
+    # (half-full, pad-averaged): their band-by-band ratio, its geometric mean over the 1–80 Hz
+    # bands (the mean vertical distance of the two curves on the chart's log scale)
+    ratio = (
+        brms[half, 1, ROUGHNESS.index("power_law")] / brms[half, 1, ROUGHNESS.index("random_walk")]
+    )
 
     def table(load_index):
         return {
@@ -188,6 +196,12 @@ def summarise(r):
         "iso_1h_margin": min(margin_1h.values()),
         "iso_1h_margin_by_roughness": margin_1h,
         "iso_1h_margin_without_pad_averaging": margin_1h_no_pad,
+        "roughness_model_ratio": {
+            "what": "power law / random walk, half-full, pad-averaged, 1/3-octave band RMS",
+            "by_band": ratio.tolist(),
+            "geometric_mean": float(np.exp(np.mean(np.log(ratio)))),
+            "primary_band": float(ratio[primary_band]),
+        },
         "sperling_wz": by_case(r["wz"]),
         "wk_rms_m_s2": by_case(r["a_wk"]),
         # the paper's comparison is of the 1–80 Hz band charts against ISO 2631 (1978)
@@ -341,6 +355,13 @@ def main(argv=None):
     print(
         "  ... without pad averaging        : "
         + ", ".join(f"{k} {v:.2f}" for k, v in s["iso_1h_margin_without_pad_averaging"].items())
+        + "   [paper: above the 1 h limit]"
+    )
+    rr = s["roughness_model_ratio"]
+    print(
+        f"  power law / random walk (bands)  : geometric mean {rr['geometric_mean']:.1f}x, "
+        f"{min(rr['by_band']):.1f}-{max(rr['by_band']):.1f}x, primary band "
+        f"{rr['primary_band']:.1f}x   [paper: an order of magnitude]"
     )
     print("  pad-averaged, random walk / power law:")
     print("    load    1-80 Hz RMS [m/s²]   Wk a_w 0.05-120 Hz [m/s²]   Sperling Wz")

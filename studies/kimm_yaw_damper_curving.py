@@ -203,8 +203,9 @@ def main(argv=None):
 
     theta0 = jnp.stack([preset.damper_c, preset.damper_force_max])
     t0 = time.perf_counter()
-    loss0, gapval0, dloss0, dgap0 = (np.asarray(v) for v in values_and_grads(theta0))
-    t_grad = time.perf_counter() - t0
+    first = jax.block_until_ready(values_and_grads(theta0))
+    t_grad = time.perf_counter() - t0  # compile and one forward-mode value-and-gradient pass
+    loss0, gapval0, dloss0, dgap0 = (np.asarray(v) for v in first)
     rel_step = 1e-3
     fd = np.zeros((2, 2))  # rows: loss, gap; columns: c, F_max
     for i in range(2):

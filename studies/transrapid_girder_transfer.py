@@ -14,9 +14,11 @@ Figs. 8, 12–14; PAPERS.md §3).
    (largest amplitude within ±10 %, zero-padded DFT with a parabolic refinement): pitch for
    the magnet and pole periods, heave for the slot period.
 4. Bearing study (Fig. 14): the bearing damping ×0.25 … ×8 and the stiffness ×0.5, ×2 (the
-   damping kept) at 100 km/h in one batched call; per design the band RMS (ideal FFT band-pass
-   ±10 % around v/λ over the pass, ``transrapid_vertical.band_rms``) of the foundation force and
-   torque and of the girder motion at the magnet and pole periods.
+   damping kept; smoke: damping ×0.5 … ×2, stiffness ×0.5) at 100 km/h in one batched call;
+   per design the band RMS (ideal FFT band-pass ±10 % around v/λ over the pass,
+   ``transrapid_vertical.band_rms``) of the foundation force and torque and of the girder motion
+   at the magnet and pole periods; each stiffness design's pole-period amplitudes against the
+   nominal bearing's (§5.4: the softer spring gives "slightly larger" ones).
 
 Writes ``transrapid_factors.png``, ``transrapid_foundation_loads.png``,
 ``transrapid_spectra.png``, ``transrapid_bearing_study.png`` and ``summary.json`` to ``--out``
@@ -49,6 +51,7 @@ N_SAVE = 4096
 DAMPING_FACTORS = (0.25, 0.5, 1.0, 2.0, 4.0, 8.0)
 STIFFNESS_FACTORS = (0.5, 2.0)
 SMOKE_DAMPING_FACTORS = (0.5, 1.0, 2.0)
+SMOKE_STIFFNESS_FACTORS = (0.5,)  # the paper's "softer spring" comparison, in smoke mode too
 KEYS = ("force", "torque", "pitch", "heave")
 
 
@@ -261,9 +264,8 @@ def main(argv=None):
     within = all(abs(rel[k][n]) < 0.02 for k in rel for n in ("magnet", "pole"))
 
     dfs = SMOKE_DAMPING_FACTORS if args.smoke else DAMPING_FACTORS
-    designs = [(1.0, d) for d in dfs] + (
-        [] if args.smoke else [(k, 1.0) for k in STIFFNESS_FACTORS]
-    )
+    kfs = SMOKE_STIFFNESS_FACTORS if args.smoke else STIFFNESS_FACTORS
+    designs = [(1.0, d) for d in dfs] + [(k, 1.0) for k in kfs]
     amps, filtered, ts_b, ok_b, t_sweep = bearing_sweep(p, designs, 100.0 / 3.6)
     table = []
     for i, (kf, df) in enumerate(designs):
@@ -294,6 +296,20 @@ def main(argv=None):
         for key in nominal_k[0]
         if key.split("_")[0] in KEYS
     }
+    # §5.4: "the softer spring leads to slightly larger amplitudes at frequencies corresponding
+    # to the pole periods": each stiffness design against the nominal one (damping kept)
+    nominal = next(r for r in table if r["stiffness_factor"] == 1.0 and r["damping_factor"] == 1.0)
+    pole_keys = ("force_pole_N", "torque_pole_Nm", "pitch_pole_rad", "heave_pole_m")
+    stiffness_study = [
+        {
+            "stiffness_factor": r["stiffness_factor"],
+            **{k: r[k] for k in pole_keys},
+            "nominal": {k: nominal[k] for k in pole_keys},
+            "change": {k: r[k] / nominal[k] - 1.0 for k in pole_keys},
+        }
+        for r in table
+        if r["stiffness_factor"] != 1.0
+    ]
 
     s = {
         "speeds_kmh": list(SPEEDS_KMH),
@@ -322,6 +338,7 @@ def main(argv=None):
         "100 km/h; force/torque of the foundation under joint 1, pitch/heave of the middle girder",
         "damping_trend_falls": trend,
         "damping_change_first_to_last": change,
+        "bearing_stiffness_study": stiffness_study,
         "solver_ok": bool(np.all(ok) and np.all(ok_b)),
         "solver_steps": steps.tolist(),
         "batch_time_s": t_batch,
@@ -368,6 +385,13 @@ def main(argv=None):
     print(f"  damping ×{dfs[0]:g} -> ×{dfs[-1]:g}: "
           + ", ".join(f"{k} {100 * v:+.2f} %" for k, v in change.items()
                       if k.endswith(("_N", "_Nm")) or "pitch" in k))  # fmt: skip
+    for r in stiffness_study:
+        print(f"  stiffness ×{r['stiffness_factor']:g} (damping kept): pole-band force "
+              f"{r['nominal']['force_pole_N']:.3g} -> {r['force_pole_N']:.3g} N "
+              f"({100 * r['change']['force_pole_N']:+.1f} %), torque "
+              f"{r['nominal']['torque_pole_Nm']:.3g} -> {r['torque_pole_Nm']:.3g} N·m "
+              f"({100 * r['change']['torque_pole_Nm']:+.1f} %); "
+              "paper: slightly larger")  # fmt: skip
     print(f"  wrote {', '.join(str(x) for x in paths)} and {args.out / 'summary.json'}")
     return s
 
