@@ -100,6 +100,15 @@ class StateSpace(eqx.Module):
         n = A.shape[-1]
         if A.shape[-2] != n:
             raise ValueError(f"StateSpace: A must be square; got shape {A.shape}")
+        if n == 0:
+            raise ValueError(
+                "StateSpace: A has no states (shape (0, 0)); a static gain needs no state-space "
+                "model here — use D directly"
+            )
+        if B.shape[-1] == 0:
+            raise ValueError(f"StateSpace: B has no input columns (shape {B.shape}); m >= 1")
+        if C.shape[-2] == 0:
+            raise ValueError(f"StateSpace: C has no output rows (shape {C.shape}); p >= 1")
         if B.shape[-2] != n:
             raise ValueError(
                 f"StateSpace: B has {B.shape[-2]} rows (dimension -2) but A has {n} states"
@@ -341,8 +350,10 @@ def freqresp(
     """
     check_choice("method", method, ("auto", "modal", "solve"))
     omega = jnp.asarray(omega)
-    if omega.ndim != 1:
-        raise ValueError(f"omega must be a 1-D array of frequencies in rad/s; got {omega.shape}")
+    if omega.ndim != 1 or omega.shape[0] == 0:
+        raise ValueError(
+            f"omega must be a non-empty 1-D array of frequencies in rad/s; got {omega.shape}"
+        )
     omega = omega.astype(jnp.result_type(omega, float))
     return _freqresp_impl(sys.A, sys.B, sys.C, sys.D, omega, method)
 
@@ -415,6 +426,8 @@ def discretize(sys: StateSpace, dt, method: Literal["zoh", "foh"] = "zoh") -> Di
     A, B, C, D = sys.A, sys.B, sys.C, sys.D
     n, m = B.shape
     dt = jnp.asarray(dt, A.dtype)
+    if not is_concrete(dt):  # the runtime tier (docs/errors.md): a traced dt <= 0 runs backwards
+        dt = eqx.error_if(dt, ~(jnp.isfinite(dt) & (dt > 0)), "dt must be finite and > 0 [s]")
     if method == "zoh":
         M = jnp.zeros((n + m, n + m), A.dtype).at[:n, :n].set(A * dt).at[:n, n:].set(B * dt)
         E = expm(M)
@@ -451,9 +464,10 @@ def lsim(sys: StateSpace, u, dt, x0=None, *, method: Literal["zoh", "foh"] = "fo
     u = jnp.asarray(u)
     if u.ndim == 1:
         u = u[:, None]
-    if u.ndim != 2 or u.shape[1] != sys.n_inputs:
+    if u.ndim != 2 or u.shape[1] != sys.n_inputs or u.shape[0] == 0:
         raise ValueError(
-            f"u must be shaped (n_steps, {sys.n_inputs}) for inputs {sys.inputs!r}; got {u.shape}"
+            f"u must be shaped (n_steps, {sys.n_inputs}) with n_steps >= 1 for inputs "
+            f"{sys.inputs!r}; got {u.shape}"
         )
     check_choice("method", method, ("zoh", "foh"))
     check_positive("dt", dt, unit="s")
@@ -499,6 +513,8 @@ def step_info(
 
     Signs are handled as python-control does (a negative ``yfinal`` flips the comparisons).
     Pure ``jnp``: batch over leading axes of ``y`` (the time axis is last), ``jit``/``vmap``-safe.
+    A response with a non-finite sample, or a traced ``yfinal`` that is zero or not finite, gives
+    NaN for every metric (never "settled at t = 0").
 
     Arguments:
         t: sample times ``(n,)`` [s], ascending.
@@ -535,7 +551,7 @@ def step_info(
     y_us = jnp.take_along_axis(y, jnp.argmin(sgn * y, axis=-1)[..., None], axis=-1)[..., 0]
     undershoot = jnp.where(sgn[..., 0] * y_us < 0, -100.0 * y_us / yf, 0.0)
     ipk = jnp.argmax(jnp.abs(y), axis=-1)
-    return {
+    out = {
         "rise_time_s": rise,
         "settling_time_s": settling,
         "overshoot_pct": overshoot,
@@ -543,6 +559,9 @@ def step_info(
         "peak": jnp.max(jnp.abs(y), axis=-1),
         "peak_time_s": jnp.take(t, ipk),
     }
+    # NaN comparisons are False, so a NaN final value would read "never outside the band"
+    meaningless = ~jnp.all(jnp.isfinite(y), axis=-1) | ~jnp.isfinite(yf) | (yf == 0)
+    return {k: jnp.where(meaningless, jnp.nan, v) for k, v in out.items()}
 
 
 # --------------------------------------------------------------------------------------------

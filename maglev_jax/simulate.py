@@ -223,7 +223,36 @@ def simulate(
     # that new parameter values reuse the compiled solve (ints and bools stay static structure).
     args = jax.tree.map(_float_to_array, args)
     y0 = jax.tree.map(_float_to_array, y0)
-    return _solve(
+    # the runtime tier (docs/errors.md): traced time arguments skip the checks above, and a NaN
+    # t1 would otherwise come back as ok=True with every state inf
+    bad_times = None
+    if not is_concrete((t0, t1, ts)):
+        bad_times = (
+            ~(jnp.isfinite(t0) & jnp.isfinite(t1) & (t1 > t0))
+            | jnp.any(~jnp.isfinite(ts))
+            | jnp.any(jnp.diff(ts) < 0)
+            | (ts[0] < t0)
+            | (ts[-1] > t1)
+        )
+        t1 = eqx.error_if(
+            t1,
+            bad_times,
+            "simulate: t0 and t1 must be finite with t1 > t0 [s], and the save times "
+            "non-decreasing and within [t0, t1]",
+        )
+    if dt0 is not None and not is_concrete(dt0):
+        dt0 = eqx.error_if(
+            dt0, ~(jnp.isfinite(dt0) & (dt0 > 0)), "simulate: dt0 must be finite and > 0 [s]"
+        )
+    tols = tuple(jnp.asarray(x, dtype) for x in (rtol, atol))
+    if not is_concrete(tols):
+        tols = tuple(
+            eqx.error_if(
+                x, ~(jnp.isfinite(x) & (x > 0)), f"simulate: {name} must be finite and > 0"
+            )
+            for name, x in zip(("rtol", "atol"), tols, strict=True)
+        )
+    traj = _solve(
         vector_field,
         outputs,
         solver,
@@ -233,11 +262,22 @@ def simulate(
         dt0,
         ts,
         args,
-        jnp.asarray(rtol, dtype),
-        jnp.asarray(atol, dtype),
+        *tols,
         jump_ts,
         max_steps,
         throw,
         adjoint,
         event,
     )
+    if bad_times is not None:  # reached only with EQX_ON_ERROR=nan: report it, never ok
+        nan_if_bad = lambda a: jnp.where(bad_times, jnp.nan, a)  # noqa: E731
+        traj = eqx.tree_at(
+            lambda tr: (tr.ys, tr.outputs, tr.result),
+            traj,
+            (
+                jax.tree.map(nan_if_bad, traj.ys),
+                jax.tree.map(nan_if_bad, traj.outputs),
+                diffrax.RESULTS.where(bad_times, diffrax.RESULTS.nonfinite_input, traj.result),
+            ),
+        )
+    return traj

@@ -356,3 +356,49 @@ def test_linearize_matches_finite_differences():
     assert sys.inputs == ("force",) and sys.outputs == ("acc",) and sys.states == ("x", "v")
     with pytest.raises(ValueError, match="no field"):
         lti.linearize(_osc_field, y0, p, inputs=("mass",))
+
+
+# --------------------------------------------------------------------------------------------
+# the runtime tier (docs/errors.md): traced bad values raise, never run on as numbers
+# --------------------------------------------------------------------------------------------
+
+
+def test_lsim_traced_nonpositive_dt_raises_at_run_time():
+    sys = random_stable(9, m=1, p=1)
+    u = np.ones((20, 1))
+    run = jax.jit(lambda dt: lti.lsim(sys, u, dt))
+    assert np.all(np.isfinite(run(0.01)))
+    for dt in (0.0, -0.01, np.nan):
+        with pytest.raises(Exception, match=r"dt must be finite and > 0"):
+            jax.block_until_ready(run(dt))
+    # under vmap one bad case is enough to refuse the batch (a backwards run is never returned)
+    with pytest.raises(Exception, match=r"dt must be finite and > 0"):
+        jax.block_until_ready(jax.vmap(run)(jnp.array([0.01, -0.01])))
+
+
+def test_step_info_nan_final_value_is_nan_not_settled():
+    t = np.linspace(0.0, 1.0, 101)
+    y = 1.0 - np.exp(-10 * t)
+    info = lti.step_info(t, y, 1.0)
+    assert float(info["settling_time_s"]) > 0.3
+    bad = jax.jit(lambda yf: lti.step_info(t, y, yf))(jnp.nan)
+    assert all(np.isnan(float(v)) for v in bad.values()), bad
+    # a response that blew up (NaN samples) has no step characteristics either
+    y_nan = y.copy()
+    y_nan[50:] = np.nan
+    assert np.isnan(float(lti.step_info(t, y_nan, 1.0)["settling_time_s"]))
+    assert np.isnan(float(jax.jit(lambda yf: lti.step_info(t, y, yf))(0.0)["overshoot_pct"]))
+
+
+def test_empty_systems_and_inputs_are_named_errors():
+    with pytest.raises(ValueError, match="no states"):
+        lti.StateSpace(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)))
+    with pytest.raises(ValueError, match="no input columns"):
+        lti.StateSpace(-np.eye(2), np.zeros((2, 0)), np.ones((1, 2)))
+    with pytest.raises(ValueError, match="no output rows"):
+        lti.StateSpace(-np.eye(2), np.ones((2, 1)), np.zeros((0, 2)))
+    sys = random_stable(10, m=1, p=1)
+    with pytest.raises(ValueError, match="n_steps >= 1"):
+        lti.lsim(sys, np.zeros((0, 1)), 0.1)
+    with pytest.raises(ValueError, match="non-empty 1-D"):
+        lti.freqresp(sys, np.array([]))

@@ -241,3 +241,24 @@ def test_event_stops_at_root_of_falling_body():
     traj = simulate(fall, jnp.array([100.0, 0.0]), 1.0, args=9.81, n_save=5,
                     event=lambda t, y, a: y[0])  # fmt: skip
     assert np.isnan(traj.event_time) and np.all(np.isfinite(np.asarray(traj.ys)))
+
+
+def test_traced_bad_time_arguments_raise_at_run_time():
+    # the runtime tier (docs/errors.md): a NaN t1 under jit used to report ok=True with every
+    # state inf; a traced t1 <= t0 or a bad step must not run either
+    def decay(t, y, args):
+        return -y
+
+    run = jax.jit(lambda t1: simulate(decay, jnp.ones(2), t1, n_save=5, throw=False))
+    good = run(1.0)
+    assert bool(good.ok)
+    np.testing.assert_allclose(good.ys[-1], np.exp(-1.0), rtol=1e-4)
+    for t1 in (jnp.nan, 0.0, -1.0, jnp.inf):
+        with pytest.raises(Exception, match="t1 must be finite with t1 > t0"):
+            jax.block_until_ready(run(t1).ys)
+    step = jax.jit(lambda dt0: simulate(decay, jnp.ones(2), 1.0, n_save=3, dt0=dt0).ys)
+    with pytest.raises(Exception, match="dt0 must be finite and > 0"):
+        jax.block_until_ready(step(-0.1))
+    saves = jax.jit(lambda ts: simulate(decay, jnp.ones(2), 1.0, saveat=ts).ys)
+    with pytest.raises(Exception, match="save times"):
+        jax.block_until_ready(saves(jnp.array([0.5, 0.2, 0.9])))
