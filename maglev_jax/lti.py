@@ -105,10 +105,6 @@ class StateSpace(eqx.Module):
                 "StateSpace: A has no states (shape (0, 0)); a static gain needs no state-space "
                 "model here — use D directly"
             )
-        if B.shape[-1] == 0:
-            raise ValueError(f"StateSpace: B has no input columns (shape {B.shape}); m >= 1")
-        if C.shape[-2] == 0:
-            raise ValueError(f"StateSpace: C has no output rows (shape {C.shape}); p >= 1")
         if B.shape[-2] != n:
             raise ValueError(
                 f"StateSpace: B has {B.shape[-2]} rows (dimension -2) but A has {n} states"
@@ -355,6 +351,11 @@ def freqresp(
             f"omega must be a non-empty 1-D array of frequencies in rad/s; got {omega.shape}"
         )
     omega = omega.astype(jnp.result_type(omega, float))
+    if sys.n_inputs == 0 or sys.n_outputs == 0:
+        raise ValueError(
+            f"freqresp needs at least one input and one output; this system has "
+            f"{sys.n_inputs} inputs and {sys.n_outputs} outputs"
+        )
     return _freqresp_impl(sys.A, sys.B, sys.C, sys.D, omega, method)
 
 

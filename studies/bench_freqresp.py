@@ -30,7 +30,6 @@ import jax
 
 jax.config.update("jax_enable_x64", True)
 
-import equinox as eqx  # noqa: E402
 import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402
 
@@ -42,7 +41,7 @@ def designs(n_side: int) -> heave2dof.Params:
     base = heave2dof.Params.ga_urban_maglev()
     k2, c2 = np.meshgrid(np.geomspace(1e5, 1e6, n_side), np.geomspace(5e3, 1e5, n_side))
     k2, c2 = jnp.asarray(k2.ravel()), jnp.asarray(c2.ravel())
-    return jax.vmap(lambda k, c: eqx.tree_at(lambda p: (p.k2, p.c2), base, (k, c)))(k2, c2)
+    return jax.vmap(lambda k, c: base.replace(k2=k, c2=c))(k2, c2)
 
 
 def batched_system(params):

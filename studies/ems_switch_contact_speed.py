@@ -56,7 +56,7 @@ class AirSprings(eqx.Module):
 
 
 def with_springs(p, s: AirSprings):
-    return eqx.tree_at(lambda q: (q.k_air_y, q.c_air_y), p, (s.k_air_y, s.c_air_y))
+    return p.replace(k_air_y=s.k_air_y, c_air_y=s.c_air_y)  # validated, unlike tree_at
 
 
 def smooth_max_lateral(tr):
@@ -105,10 +105,10 @@ def gradients(p, n_save, fd_names=("k_air_y", "c_air_y", "K_z", "K_g")):
     """d(smooth max)/d(k_air_y, c_air_y, K_z, K_g) at 20 km/h, autodiff and central FD."""
 
     def f(theta):
-        q = eqx.tree_at(
-            lambda r: (r.k_air_y, r.c_air_y, r.controller.K_z, r.controller.K_g),
-            p,
-            tuple(theta[i] for i in range(4)),
+        q = p.replace(
+            k_air_y=theta[0],
+            c_air_y=theta[1],
+            controller=p.controller.replace(K_z=theta[2], K_g=theta[3]),
         )
         return smooth_max_lateral(es.cross(q, TUNE_SPEED_KMH / 3.6, n_save=n_save, throw=False))
 

@@ -67,9 +67,7 @@ class Damper(eqx.Module):
 
 
 def with_damper(p, d: Damper):
-    return eqx.tree_at(
-        lambda q: (q.damper_c, q.damper_force_max), p, (d.damper_c, d.damper_force_max)
-    )
+    return p.replace(damper_c=d.damper_c, damper_force_max=d.damper_force_max)
 
 
 def curves():

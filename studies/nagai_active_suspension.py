@@ -122,7 +122,7 @@ def mass_ratio_params(alpha, base=None):
     """MLU001 at mass ratio α = m2/m1: m2, k2, c2, the actuator and √(k1/m1) held."""
     base = ah.Params.mlu001() if base is None else base
     m1 = base.m2 / alpha
-    return eqx.tree_at(lambda p: (p.m1, p.k1), base, (m1, base.k1 / base.m1 * m1))
+    return base.replace(m1=m1, k1=base.k1 / base.m1 * m1)
 
 
 # --------------------------------------------------------------------------- the study parts

@@ -36,7 +36,6 @@ import jax
 
 jax.config.update("jax_enable_x64", True)
 
-import equinox as eqx  # noqa: E402
 import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402
 
@@ -57,10 +56,11 @@ KEYS = ("force", "torque", "pitch", "heave")
 
 def with_bearing(p, k_factor, d_factor):
     g = p.girders
-    return eqx.tree_at(
-        lambda q: (q.girders.bearing_stiffness, q.girders.bearing_damping),
-        p,
-        (g.bearing_stiffness * k_factor, g.bearing_damping * d_factor),
+    return p.replace(
+        girders=g.replace(
+            bearing_stiffness=g.bearing_stiffness * k_factor,
+            bearing_damping=g.bearing_damping * d_factor,
+        )
     )
 
 

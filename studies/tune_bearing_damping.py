@@ -36,7 +36,6 @@ import jax
 
 jax.config.update("jax_enable_x64", True)
 
-import equinox as eqx  # noqa: E402
 import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402
 
@@ -55,7 +54,7 @@ FD_STEP = 1e-3
 
 
 def with_girders(p, g):
-    return eqx.tree_at(lambda q: q.girders, p, g)
+    return p.replace(girders=g)
 
 
 def measure(p, speed):
@@ -81,8 +80,7 @@ def damping_ratio(g):
 
 def gradients(p, speed, fd_names):
     def f(theta):
-        g = eqx.tree_at(lambda r: (r.bearing_stiffness, r.bearing_damping), p.girders,
-                        (theta[0], theta[1]))  # fmt: skip
+        g = p.girders.replace(bearing_stiffness=theta[0], bearing_damping=theta[1])
         return measure(with_girders(p, g), speed)
 
     theta0 = jnp.stack([p.girders.bearing_stiffness, p.girders.bearing_damping])
@@ -146,7 +144,7 @@ def verify(p, tuned_girders, speeds_kmh):
     dd, _ = jnp.meshgrid(d, jnp.asarray(speeds_kmh), indexing="ij")
 
     def one(k, d, v):
-        g = eqx.tree_at(lambda r: (r.bearing_stiffness, r.bearing_damping), p.girders, (k, d))
+        g = p.girders.replace(bearing_stiffness=k, bearing_damping=d)
         q = with_girders(p, g)
         tr = tv.cross(q, v, n_save=N_SAVE, throw=False)
         F0, M0 = tv.reference_loads(q)

@@ -31,7 +31,6 @@ import jax
 
 jax.config.update("jax_enable_x64", True)
 
-import equinox as eqx  # noqa: E402
 import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402
 
@@ -84,7 +83,7 @@ def fd_constraints(params):
 
 
 def with_design(base, k2, c2, c1):
-    return eqx.tree_at(lambda q: (q.k2, q.c2, q.c1), base, (k2, c2, c1))
+    return base.replace(k2=k2, c2=c2, c1=c1)
 
 
 def penalised(params, rho=1e3):

@@ -393,10 +393,11 @@ def test_step_info_nan_final_value_is_nan_not_settled():
 def test_empty_systems_and_inputs_are_named_errors():
     with pytest.raises(ValueError, match="no states"):
         lti.StateSpace(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)))
-    with pytest.raises(ValueError, match="no input columns"):
-        lti.StateSpace(-np.eye(2), np.zeros((2, 0)), np.ones((1, 2)))
-    with pytest.raises(ValueError, match="no output rows"):
-        lti.StateSpace(-np.eye(2), np.ones((2, 1)), np.zeros((0, 2)))
+    # an input-less system is legitimate (its poles), but has no frequency response
+    autonomous = lti.StateSpace(-np.eye(2), np.zeros((2, 0)), np.ones((1, 2)))
+    np.testing.assert_allclose(np.sort(np.real(lti.poles(autonomous))), [-1.0, -1.0])
+    with pytest.raises(ValueError, match="at least one input and one output"):
+        lti.freqresp(autonomous, OMEGA)
     sys = random_stable(10, m=1, p=1)
     with pytest.raises(ValueError, match="n_steps >= 1"):
         lti.lsim(sys, np.zeros((0, 1)), 0.1)
