@@ -1,10 +1,34 @@
-r"""Argument validation shared by the whole package.
+r"""Argument validation shared by the whole package: the first two of the house's three error
+tiers (docs/errors.md has the table of which function checks what in which tier).
 
-Errors come in the house's three tiers (ARCHITECTURE.md): this module is the first tier, a
-``ValueError``/``TypeError`` raised at call or trace time that names the argument and the allowed
-range. Value checks run only on *concrete* values: inside ``jit``/``grad``/``vmap`` the values are
-tracers and the checks are skipped (shapes are still checked, since shapes are static), so that
-tuning can build parameter objects from traced values.
+1. **Eager** (``check_positive``, ``check_finite``, ``check_range``, ``check_choice``): a
+   ``ValueError``/``TypeError`` raised at call or trace time that names the argument and the
+   allowed range. Value checks run only on *concrete* values: inside ``jit``/``grad``/``vmap``
+   the values are tracers and these checks are skipped (shapes are still checked, since shapes
+   are static), so that tuning can build parameter objects from traced values.
+2. **Run time** (:func:`runtime_check`, :func:`runtime_checks`, :func:`runtime_positive`): for
+   the same conditions on *traced* values, an ``equinox.error_if`` attached to the value, so the
+   check runs inside the compiled program.
+3. **Solver result codes** (``maglev_jax.simulate``): a failed solve is reported, not a value
+   check.
+
+The run-time contract: a traced bad value **raises at run time** by default (equinox's
+``EQX_ON_ERROR=raise``: an ``equinox.EquinoxRuntimeError``, or under a plain ``jax.jit`` an XLA
+runtime error, ``jax.errors.JaxRuntimeError`` or a ``ValueError`` from JAX's cached fast path,
+whose message names the argument and the allowed range), or becomes **NaN** under
+``EQX_ON_ERROR=nan`` (read by equinox once, at import); it never becomes a plausible finite
+number. Under ``vmap`` one bad element raises for (or turns to NaN) the whole batch: equinox
+reduces the predicate over the batch. The checks are a few reductions and one ``lax.cond`` per
+call, placed outside per-step loops (at construction or once per call). A check is an identity on
+a valid value: results are those of the unchecked code (bit for bit per function; composed under
+one ``jit`` the last bit may differ, the check being a boundary for XLA's rewrites), and
+gradients flow through it.
+
+One exception, by design: functions that models evaluate *inside vector fields* at every solver
+step (the magnet force laws) never raise at run time, since an integrator's trial step (or
+diffrax's initial step-size probe) may visit a non-physical state that the solver then rejects.
+For their clearly non-physical traced inputs they return NaN instead (:func:`nan_where`), which
+diffrax treats as a rejected step; a solution that really goes there ends as a tier-3 result code.
 """
 
 from __future__ import annotations
@@ -12,7 +36,9 @@ from __future__ import annotations
 from collections.abc import Iterable
 from typing import Any
 
+import equinox as eqx
 import jax
+import jax.numpy as jnp
 import numpy as np
 
 
@@ -72,3 +98,77 @@ def check_choice(name: str, value: Any, allowed: Iterable[Any]) -> None:
     allowed = tuple(allowed)
     if value not in allowed:
         raise ValueError(f"{name} must be one of {allowed!r}; got {value!r}")
+
+
+# --------------------------------------------------------------------------------------------
+# The run-time tier (traced values)
+# --------------------------------------------------------------------------------------------
+
+
+def runtime_checks(x: Any, checks: Iterable[tuple[Any, str]]) -> Any:
+    """``x`` with run-time checks attached (the second tier, module docstring): for each
+    ``(bad, message)``, ``bad`` a boolean array (any shape) saying where the condition fails.
+
+    Traced predicates become one ``equinox.branched_error_if`` on ``x`` (one ``lax.cond``): at run
+    time the first failing check's ``message`` is raised (``EQX_ON_ERROR=raise``) or ``x``
+    becomes NaN (``EQX_ON_ERROR=nan``). **Use the returned value**: a check on an unused value is
+    removed as dead code. Concrete predicates are evaluated now and a failing one raises
+    ``ValueError(message)`` (callers run their eager, tier-1 check first, so this only covers
+    combinations that check did not see). No physical units of its own (the messages carry the
+    arguments' units). Source: ``equinox.error_if``.
+    """
+    traced_bad, traced_msgs = [], []
+    for bad, message in checks:
+        if is_concrete(bad):
+            if np.any(np.asarray(bad)):
+                raise ValueError(message)
+        else:
+            traced_bad.append(jnp.any(bad))
+            traced_msgs.append(message)
+    if not traced_bad:
+        return x
+    if len(traced_bad) == 1:
+        return eqx.error_if(x, traced_bad[0], traced_msgs[0])
+    flags = jnp.stack(traced_bad)
+    return eqx.branched_error_if(x, jnp.any(flags), jnp.argmax(flags), traced_msgs)
+
+
+def runtime_check(x: Any, bad: Any, message: str) -> Any:
+    """``x`` with one run-time check attached: ``equinox.error_if(x, bad, message)`` for a traced
+    ``bad`` (:func:`runtime_checks`, module docstring); returns ``x``. No physical units of its
+    own. Source: ``equinox.error_if``."""
+    return runtime_checks(x, [(bad, message)])
+
+
+def positive_message(name: str, *, allow_zero: bool = False, unit: str = "") -> str:
+    """The message of :func:`check_positive` without the value (a run-time message cannot show a
+    traced value). No physical units of its own (``unit`` is the argument's)."""
+    rel = ">= 0" if allow_zero else "> 0"
+    u = f" {unit}" if unit else ""
+    return f"{name} must be finite and {rel}{u} (run-time check of a traced value)"
+
+
+def runtime_positive(
+    name: str, x: Any, *, allow_zero: bool = False, unit: str = "", given: Any = None
+) -> Any:
+    """``x`` with the run-time form of :func:`check_positive` attached when ``x`` is traced:
+    raises (or NaN, module docstring) unless every value is finite and > 0 (>= 0 with
+    ``allow_zero``); concrete ``x`` is returned unchanged (its eager check is
+    :func:`check_positive`). ``given``: the argument as passed, before a conversion to ``x``
+    (inside ``jit`` even the conversion of a Python number is staged, i.e. traced): when it is
+    concrete the eager check has covered it and nothing is attached. Returns ``x``: use the
+    returned value. ``unit`` names the argument's unit in the message. Source:
+    ``equinox.error_if``."""
+    if is_concrete(x if given is None else given):
+        return x
+    bad = ~jnp.isfinite(x) | ((x < 0) if allow_zero else (x <= 0))
+    return runtime_check(x, bad, positive_message(name, allow_zero=allow_zero, unit=unit))
+
+
+def nan_where(bad: Any, x: Any) -> Any:
+    """``x`` with NaN where ``bad`` (broadcast together), for the *state* arguments of force laws
+    evaluated at every solver step, which must not raise at run time (module docstring: a
+    trial step may visit a non-physical state; diffrax rejects a NaN step). Valid elements are
+    unchanged and their gradients too; no ``lax.cond``, one select. No physical units of its own
+    (``x`` keeps its unit). Source: ``jnp.where``."""
+    return jnp.where(bad, jnp.nan, x)

@@ -356,6 +356,24 @@ def test_sample_checks_time_step_and_span(track):
         prof.sample(10.0, 0.01, 0)
 
 
+def test_sample_concrete_numbers_are_checked_eagerly_inside_jit_too(track):
+    """A Python number passed inside a jit trace is concrete: the eager ValueError (with the
+    limit) fires at trace time, not the run-time check (docs/errors.md, tier 1)."""
+    prof = track
+    with pytest.raises(ValueError, match=r"dt must be <= .*0\.0125"):
+        jax.jit(lambda e: pr.Profile(e, None, prof.x0, prof.dx).sample(20.0, 0.02, 10))(
+            prof.elevation
+        )
+    with pytest.raises(ValueError, match="n_steps/speed"):
+        jax.jit(lambda e: pr.Profile(e, None, prof.x0, prof.dx).sample(20.0, 0.01, 2002))(
+            prof.elevation
+        )
+    with pytest.raises(ValueError, match="t_end/speed"):
+        jax.jit(lambda e: pr.Traverse(pr.Profile(e, None, prof.x0, prof.dx), 20.0, t_end=21.0))(
+            prof.elevation
+        )
+
+
 # Random-walk modules ------------------------------------------------------------------------------
 
 

@@ -8,7 +8,8 @@ from maglev_jax import guideway, lti, ride
 from maglev_jax.models import heave2dof
 
 SIGMA, MODULE, PAD, DX = 3e-3, 15.0, 3.6, 0.05
-DT, T_END, T_SETTLE, N_SEEDS = 2e-3, 24.0, 4.0, 32
+# dt ≤ dx/V at the fastest speed (0.05 m at 40 m/s): a coarser step aliases the profile
+DT, T_END, T_SETTLE, N_SEEDS = 1e-3, 24.0, 4.0, 32
 SPEEDS = (12.0, 25.0, 40.0)
 
 

@@ -34,8 +34,14 @@ Grid scalars given as Python/NumPy numbers (``x0``, ``dx``, ``omega_max``) are s
 :meth:`Profile.averaged` and the checks of :meth:`Profile.sample` need them); JAX arrays and
 tracers are stored as given.
 
-Errors follow :mod:`maglev_jax._checks`: ``ValueError``/``TypeError`` naming the argument on
-concrete values; on traced values the value checks are skipped (documented per method).
+Errors follow :mod:`maglev_jax._checks` (docs/errors.md): ``ValueError``/``TypeError`` naming
+the argument on concrete values. With a traced speed, time step or start (``jit``/``vmap`` over
+speeds, a :func:`maglev_jax.sweep.sweep`), :meth:`Profile.sample` and :class:`Traverse` (given
+``t_end``) check the same conditions at run time, once per call/construction (``equinox.error_if``:
+an error naming the argument by default, NaN under ``EQX_ON_ERROR=nan``), so a span that leaves
+the profile or a ``dt`` that aliases never comes back as a held, finite excitation.
+:meth:`Profile.value`/:meth:`Profile.slope` at traced points are not checked (they clip:
+documented there).
 """
 
 from __future__ import annotations
@@ -51,7 +57,14 @@ import jax.numpy as jnp
 import jax.scipy.special
 import numpy as np
 
-from maglev_jax._checks import check_choice, check_finite, check_positive, is_concrete
+from maglev_jax._checks import (
+    check_choice,
+    check_finite,
+    check_positive,
+    is_concrete,
+    positive_message,
+    runtime_checks,
+)
 
 __all__ = [
     "Profile",
@@ -243,6 +256,42 @@ def _sample(
     x = x_start + speed * (dt * jnp.arange(n_steps))
     value, slope = _hermite_value_and_slope(y, x0, dx, x)
     return value, speed * slope
+
+
+def _runtime_tol(*xs: Any) -> float:
+    """Relative tolerance of the run-time range checks: the eager ``_RANGE_RTOL`` (float64), or a
+    few ulps of the computation's dtype when that is coarser (float32 mode)."""
+    dtype = jnp.result_type(*xs)
+    return max(_RANGE_RTOL, 8.0 * float(jnp.finfo(dtype).eps))
+
+
+def _span_checks(
+    profile: Profile, x_start: Any, speed: Any, duration: Any, what: str, span: str
+) -> list[tuple[Any, str]]:
+    """Run-time ``(bad, message)`` pairs for a traversal ``x_start + speed·[0, duration]`` of
+    ``profile`` (the traced counterpart of the eager span checks): ``what`` names the arguments
+    that set the span (e.g. ``"n_steps/speed"``), ``span`` its formula for the message."""
+    x0, dx = profile.x0, profile.dx
+    hi = x0 + (profile.n - 1) * dx
+    rtol = _runtime_tol(x_start, speed, duration, x0, dx)
+    tol = rtol * jnp.maximum(jnp.maximum(jnp.abs(x0), jnp.abs(hi)), dx)
+    x_end = x_start + speed * duration
+    lo_c, hi_c = _concrete_float(x0), _concrete_float(hi)
+    rng = (
+        f"[{lo_c!r}, {hi_c!r}] m" if lo_c is not None and hi_c is not None else "[x0, x0 + length]"
+    )
+    return [
+        (
+            ~jnp.isfinite(x_start) | (x_start < x0 - tol) | (x_start > hi + tol),
+            f"x_start must lie in the profile's range {rng} (run-time check of a traced value)",
+        ),
+        (
+            ~jnp.isfinite(x_end) | (x_end > hi + tol),
+            f"{what}: the traversed span [x_start, {span}] must stay inside the profile's range "
+            f"{rng}; it runs off the end (run-time check of a traced value: lengthen the profile "
+            "or shorten the traversal)",
+        ),
+    ]
 
 
 # --------------------------------------------------------------------------------------------
@@ -447,7 +496,8 @@ class Profile(eqx.Module):
         r"""Irregularity and its rate seen at constant speed along ``x_k = x_start + V·k·dt``.
 
         Args:
-            speed: vehicle speed ``V``, m/s, > 0 (may be traced, e.g. ``vmap`` over speeds).
+            speed: vehicle speed ``V``, m/s, > 0 (may be traced, e.g. ``vmap`` over speeds:
+                checked at run time, below).
             dt: time step, s, > 0. Must resolve the profile: the highest wavenumber
                 ``omega_max`` appears at the temporal frequency ``V·omega_max`` rad/s, which
                 must not exceed the sampling Nyquist ``π/dt``; otherwise ``ValueError`` naming
@@ -462,7 +512,14 @@ class Profile(eqx.Module):
             ``(value, rate)``, each shape ``(n_steps,)``: ``value = profile.value(x_k)`` in m and
             ``rate = V·profile.slope(x_k)`` in m/s. The traversed span
             ``[x_start, x_start + V·(n_steps − 1)·dt]`` must lie inside the profile
-            (``ValueError`` naming ``n_steps``/``speed`` when concrete; clipped when traced).
+            (``ValueError`` naming ``n_steps``/``speed`` when concrete).
+
+        Traced ``speed``/``dt``/``x_start`` (``jit``, ``vmap`` over speeds, a sweep): the same
+        conditions (speed and dt finite and > 0, the dt limit, ``x_start`` and the span inside
+        the profile) are checked at run time, once per call (docs/errors.md): an
+        ``equinox.EquinoxRuntimeError`` (``jax.errors.JaxRuntimeError`` under a plain
+        ``jax.jit``) naming the argument, or NaN samples under ``EQX_ON_ERROR=nan``; valid
+        values give the same samples as before, bit for bit, and stay differentiable.
         """
         if isinstance(n_steps, bool) or not isinstance(n_steps, int | np.integer) or n_steps < 1:
             raise ValueError(f"n_steps must be a Python int >= 1; got {n_steps!r}")
@@ -472,11 +529,15 @@ class Profile(eqx.Module):
         check_positive("speed", speed, unit="m/s")
         check_positive("dt", dt, unit="s")
         y = self._samples(component)
+        # concreteness of the arguments as given: inside jit the conversion below is staged, so a
+        # Python number would look traced after it
+        given = (speed, dt, self.x0 if x_start is None else x_start)
+        v_c, dt_c, xs_c = (_concrete_float(a) for a in given)
         speed = _float_array(speed)
         dt = _float_array(dt)
         x_start = self.x0 if x_start is None else _float_array(x_start)
 
-        v_c, dt_c, w_c = (_concrete_float(a) for a in (speed, dt, self.omega_max))
+        w_c = _concrete_float(self.omega_max)
         if v_c is not None and dt_c is not None and w_c is not None:
             dt_max = np.pi / (v_c * w_c)
             if dt_c > dt_max * (1 + 1e-12):
@@ -486,7 +547,7 @@ class Profile(eqx.Module):
                     f"{v_c * w_c!r} rad/s at speed {v_c!r} m/s) stays below the sampling Nyquist "
                     f"pi/dt; got dt = {dt_c!r} s"
                 )
-        xs_c, x0_c, dx_c = (_concrete_float(a) for a in (x_start, self.x0, self.dx))
+        x0_c, dx_c = (_concrete_float(a) for a in (self.x0, self.dx))
         if None not in (v_c, dt_c, xs_c, x0_c, dx_c):
             hi = x0_c + (self.n - 1) * dx_c
             tol = _RANGE_RTOL * max(abs(x0_c), abs(hi), dx_c)
@@ -502,6 +563,32 @@ class Profile(eqx.Module):
                     f"profile's range [{x0_c!r}, {hi!r}] m; at speed {v_c!r} m/s and dt "
                     f"{dt_c!r} s use n_steps <= {n_max}"
                 )
+        if None in (v_c, dt_c, xs_c, x0_c, dx_c, w_c):
+            # the run-time tier (docs/errors.md): the same conditions on traced values, checked
+            # once per call and attached to the speed, which every sample depends on
+            w_txt = f"omega_max = {w_c!r} rad/m" if w_c is not None else "the profile's omega_max"
+            alias_tol = max(1e-12, 8.0 * float(jnp.finfo(jnp.result_type(speed, dt)).eps))
+            speed = runtime_checks(
+                speed,
+                [
+                    (~jnp.isfinite(speed) | (speed <= 0), positive_message("speed", unit="m/s")),
+                    (~jnp.isfinite(dt) | (dt <= 0), positive_message("dt", unit="s")),
+                    (
+                        dt * speed * self.omega_max > np.pi * (1 + alias_tol),
+                        f"dt must be <= pi/(speed*omega_max) s ({w_txt}) so that the profile's "
+                        "highest wavenumber stays below the sampling Nyquist pi/dt (run-time "
+                        "check of a traced value: reduce dt or band-limit the profile)",
+                    ),
+                    *_span_checks(
+                        self,
+                        x_start,
+                        speed,
+                        dt * (n_steps - 1),
+                        "n_steps/speed",
+                        "x_start + speed*(n_steps - 1)*dt",
+                    ),
+                ],
+            )
         return _sample(y, self.x0, self.dx, x_start, speed, dt, int(n_steps))
 
 
@@ -510,10 +597,19 @@ class Traverse(eqx.Module):
     ``x = x_start + V·t``, for the ``args`` of a nonlinear model's ``vector_field``
     (constructor arguments as the fields below; ``x_start`` defaults to the profile's start).
 
-    Calling it at t [s] returns ``(value [m], rate [m/s])``. Positions beyond the profile are
-    clipped when traced (inside a solver) — size the profile for ``x_start + V·t1``
-    (``Profile.sample`` checks that span when concrete). Source: the moving-vehicle mapping of
-    RIDE.md's PSD conventions (x = V·t, ω = Ω·V) on the Hermite lookup of :class:`Profile`.
+    Calling it at t [s] returns ``(value [m], rate [m/s])``. Source: the moving-vehicle mapping
+    of RIDE.md's PSD conventions (x = V·t, ω = Ω·V) on the Hermite lookup of :class:`Profile`.
+
+    Checks. ``speed`` must be finite and > 0 and ``x_start`` inside the profile; pass ``t_end``
+    [s], the end of the simulation, to have the whole span ``x_start + V·[0, t_end]`` checked
+    too. Concrete values raise ``ValueError`` naming the argument at construction; traced ones
+    (a speed under ``jit``/``vmap``/a sweep) are checked at run time, once, at construction
+    (docs/errors.md: an error naming the argument, or NaN under ``EQX_ON_ERROR=nan``), never in
+    :meth:`__call__`, which a solver calls at every stage of every step — including diffrax's
+    initial step-size probe, which may evaluate past ``t_end``, so a per-call range check would
+    fire on a legitimate solve. Without ``t_end`` the end of the span is not checked, and a
+    position past the profile's end is clipped (the value held, the rate that of the last
+    interval): size the profile for ``x_start + V·t_end`` or pass ``t_end``.
     """
 
     profile: Profile
@@ -525,14 +621,64 @@ class Traverse(eqx.Module):
     """Position at t = 0 [m]."""
     component: str = eqx.field(static=True)
     """``"elevation"`` or ``"alignment"`` (static structure)."""
+    t_end: jax.Array | None
+    """End of the traversal [s] whose span was checked against the profile, or ``None``."""
 
-    def __init__(self, profile, speed, x_start=None, component="elevation"):
+    def __init__(self, profile, speed, x_start=None, component="elevation", t_end=None):
+        for name, v in (("speed", speed), ("x_start", x_start), ("t_end", t_end)):
+            if v is not None and np.ndim(v) != 0:
+                raise ValueError(f"{name} must be a scalar (vmap for several); got {np.shape(v)}")
         check_positive("speed", speed, unit="m/s")
         check_choice("component", component, _COMPONENTS)
+        if t_end is not None:
+            check_positive("t_end", t_end, unit="s")
+        profile._samples(component)  # the component exists
+        # concreteness as given (inside jit the conversions below are staged)
+        v_c, xs_c, d_c, x0_c, dx_c = (
+            _concrete_float(a)
+            for a in (
+                speed,
+                profile.x0 if x_start is None else x_start,
+                0.0 if t_end is None else t_end,
+                profile.x0,
+                profile.dx,
+            )
+        )
+        speed = _float_array(speed)
+        x_start = _float_array(profile.x0 if x_start is None else x_start)
+        t_end = None if t_end is None else _float_array(t_end)
+        duration = 0.0 if t_end is None else t_end
+        if None not in (v_c, xs_c, d_c, x0_c, dx_c):
+            hi = x0_c + (profile.n - 1) * dx_c
+            tol = _RANGE_RTOL * max(abs(x0_c), abs(hi), dx_c)
+            if not (x0_c - tol <= xs_c <= hi + tol):
+                raise ValueError(
+                    f"x_start must lie in the profile's range [{x0_c!r}, {hi!r}] m; got {xs_c!r}"
+                )
+            x_end = xs_c + v_c * d_c
+            if x_end > hi + tol:
+                raise ValueError(
+                    f"t_end/speed: the traversed span [{xs_c!r}, {x_end!r}] m leaves the "
+                    f"profile's range [{x0_c!r}, {hi!r}] m; at speed {v_c!r} m/s use "
+                    f"t_end <= {(hi + tol - xs_c) / v_c!r} s (or a longer profile)"
+                )
+        else:
+            # the run-time tier (docs/errors.md), once here and not per call: attached to the
+            # speed, which every call depends on
+            speed = runtime_checks(
+                speed,
+                [
+                    (~jnp.isfinite(speed) | (speed <= 0), positive_message("speed", unit="m/s")),
+                    *_span_checks(
+                        profile, x_start, speed, duration, "t_end/speed", "x_start + speed*t_end"
+                    ),
+                ],
+            )
         self.profile = profile
-        self.speed = _float_array(speed)
-        self.x_start = _float_array(profile.x0 if x_start is None else x_start)
+        self.speed = speed
+        self.x_start = x_start
         self.component = component
+        self.t_end = t_end
 
     def __call__(self, t):
         x = self.x_start + self.speed * t

@@ -18,9 +18,13 @@ Conventions (RIDE.md "PSD conventions"; never mix them)
   :func:`one_sided_to_ga_phi`; convert at the boundary.
 
 Everything is pure ``jax.numpy`` and safe under ``jit``/``vmap``/``grad``. Argument checks
-(:mod:`maglev_jax._checks`) raise ``ValueError`` naming the argument on concrete values and are
-skipped for traced values. String/int selectors (``level``, ``direction``, ``convention``,
-``track_class``) are static Python values.
+(:mod:`maglev_jax._checks`, docs/errors.md) raise ``ValueError`` naming the argument on concrete
+values; on traced values (``vmap`` over speeds, a sweep) the scalar parameters that could flip
+or break a PSD — ``speed``, ``sigma``, ``module_length``, ``pad_length``, ``A`` — are checked
+at run time instead (``equinox.error_if``: an error naming the argument by default, NaN under
+``EQX_ON_ERROR=nan``), so a negative, zero or NaN speed never gives a finite (e.g. negative)
+PSD. Frequency/wavenumber arguments are not checked. String/int selectors (``level``,
+``direction``, ``convention``, ``track_class``) are static Python values.
 
 Sources: GA Urban Maglev ride-quality paper (PAPERS.md §1a: eqs. 2, 3/4, 7), Nagai 1990 eq. 7,
 RIDE.md (FRA classes in the Zhai form, German ORE B176 spectra).
@@ -34,7 +38,7 @@ from typing import Any
 import jax.numpy as jnp
 import numpy as np
 
-from maglev_jax._checks import check_choice, check_positive, is_concrete
+from maglev_jax._checks import check_choice, check_positive, is_concrete, runtime_positive
 
 __all__ = [
     "FRA_A_V_CM2",
@@ -178,7 +182,7 @@ def temporal(spatial_psd: Callable[[jnp.ndarray], Any], omega: Any, speed: Any) 
             ``functools.partial(german, level="low")``. It may return an array of any shape
             that broadcasts against ``Ω`` (e.g. stacked spectra).
         omega: angular frequency ω [rad/s].
-        speed: vehicle speed V [m/s], > 0.
+        speed: vehicle speed V [m/s], > 0 (checked at run time when traced).
 
     Returns:
         ``G_ω`` [m²/(rad/s)] (one-sided per rad/s). Variance is preserved:
@@ -187,7 +191,7 @@ def temporal(spatial_psd: Callable[[jnp.ndarray], Any], omega: Any, speed: Any) 
     if not callable(spatial_psd):
         raise TypeError(f"spatial_psd must be a callable Ω ↦ G_Ω; got {type(spatial_psd)!r}")
     check_positive("speed", speed, unit="m/s")
-    speed = _as_float(speed)
+    speed = runtime_positive("speed", _as_float(speed), unit="m/s", given=speed)
     return _as_float(spatial_psd(_as_float(omega) / speed)) / speed
 
 
@@ -215,7 +219,7 @@ def power_law(omega_s: Any, A: Any) -> jnp.ndarray:
     """
     check_positive("A", A, unit="m·rad")
     omega_s = _as_float(omega_s)
-    return _as_float(A) / omega_s**2
+    return runtime_positive("A", _as_float(A), unit="m·rad", given=A) / omega_s**2
 
 
 def fra(omega_s: Any, track_class: int) -> jnp.ndarray:
@@ -305,8 +309,8 @@ def random_walk_modules_spatial(omega_s: Any, sigma: Any, module_length: Any) ->
     check_positive("sigma", sigma, unit="m")
     check_positive("module_length", module_length, unit="m")
     omega_s = _as_float(omega_s)
-    sigma = _as_float(sigma)
-    L = _as_float(module_length)
+    sigma = runtime_positive("sigma", _as_float(sigma), unit="m", given=sigma)
+    L = runtime_positive("module_length", _as_float(module_length), unit="m", given=module_length)
     return sigma**2 / (jnp.pi * L * omega_s**2) * _sinc2_half(omega_s * L)
 
 
@@ -371,7 +375,9 @@ def pad_averaging(omega: Any, speed: Any, pad_length: Any) -> jnp.ndarray:
     """
     check_positive("speed", speed, unit="m/s")
     check_positive("pad_length", pad_length, unit="m")
-    x = _as_float(omega) * _as_float(pad_length) / _as_float(speed)
+    speed = runtime_positive("speed", _as_float(speed), unit="m/s", given=speed)
+    pad_length = runtime_positive("pad_length", _as_float(pad_length), unit="m", given=pad_length)
+    x = _as_float(omega) * pad_length / speed
     return _sinc2_half(x)
 
 

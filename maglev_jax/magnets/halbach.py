@@ -100,9 +100,20 @@ unphysical). Inside that range the guidance fit rises to its peak of 25.8 kN at
 guidance stiffness past the peak); its quintic turns up again only beyond 55.4 mm (unphysical).
 The paper does not say whether the fits are per vehicle or per side; we take them as printed.
 
-Validation: concrete out-of-range ``gap``, non-finite ``v`` or ``|z| > LSM_Z_MAX`` raise
-``ValueError`` naming the argument; traced values (inside ``jit``/``grad``/``vmap``) are not
-checked, so a solver may step through the law freely (it is smooth everywhere).
+Validation (docs/errors.md): concrete out-of-range ``gap``, non-finite ``v`` or
+``|z| > LSM_Z_MAX`` raise ``ValueError`` naming the argument. Traced values (inside
+``jit``/``grad``/``vmap``, a solver) never raise: these laws run at every solver step, and a
+solver may step through them freely near and a little beyond the valid ranges (they are smooth
+everywhere; :mod:`maglev_jax.models.eds_rigid6dof` enforces the strict ranges itself). Only the
+clearly non-physical far extrapolation is refused, with NaN (which diffrax rejects as a step; a
+solution that really goes there ends with a failed-solve result code): :func:`lift` and
+:func:`drag` at a traced gap more than a whole clearance ``gap_max`` outside ``[0, gap_max]``,
+i.e. ``gap < −gap_max`` or ``gap > 2·gap_max`` (the track beyond an array: the dominant
+exponential has grown e^{2k·gap_max} ≈ 4.8-fold past its value at contact and keeps growing,
+to a lift of −4.9e11 N, 3·10⁶ times the vehicle's weight, at 0.5 m and 9 m/s), and
+:func:`lsm_lateral`/:func:`lsm_lift` at ``|z| > 2·LSM_Z_MAX`` (94.6 mm, where the fits give
+forces of the wrong sign, about three times the vehicle's weight). Non-finite inputs give NaN
+(or ±inf) as before. :func:`equilibrium_gap` keeps its documented traced behaviour (below).
 """
 
 from __future__ import annotations
@@ -114,7 +125,15 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .._checks import as_float, check_choice, check_finite, check_positive, check_range, is_concrete
+from .._checks import (
+    as_float,
+    check_choice,
+    check_finite,
+    check_positive,
+    check_range,
+    is_concrete,
+    nan_where,
+)
 from .._params import ParamModule
 
 __all__ = [
@@ -176,7 +195,7 @@ class HalbachParams(ParamModule):
         check_positive("B02", self.B02, allow_zero=True, unit="T")
         check_range("f", self.f, 0.0, 1.0)
         check_choice("drag_reading", self.drag_reading, DRAG_READINGS)
-        if is_concrete((self.h, self.d_tr)) and np.any(np.asarray(self.h <= self.d_tr)):
+        if is_concrete((self.h, self.d_tr)) and np.any(np.asarray(self.h) <= np.asarray(self.d_tr)):
             raise ValueError(
                 f"h must exceed d_tr (the track must fit between the arrays); got "
                 f"h = {np.asarray(self.h)!r} m, d_tr = {np.asarray(self.d_tr)!r} m"
@@ -236,6 +255,16 @@ def _check_gap(params: HalbachParams, gap) -> None:
         )
 
 
+def _nan_if_far(params: HalbachParams, gap_given, gap, out) -> jax.Array:
+    """``out`` with NaN where a traced gap lies more than ``gap_max`` outside [0, gap_max]
+    (module docstring, "Validation"); concrete gaps (``gap_given``, as passed) were checked
+    eagerly."""
+    if is_concrete((gap_given, params.h, params.d_tr)):
+        return out
+    g_max = params.gap_max
+    return nan_where((gap < -g_max) | (gap > 2 * g_max), out)
+
+
 def track_offset(params: HalbachParams, gap) -> jax.Array:
     """Offset y' = h − d_tr − gap of the track mid-plane from the centre between the arrays,
     positive towards the upper array [m] (the paper's y'; module docstring)."""
@@ -267,14 +296,14 @@ def lift(params: HalbachParams, gap, v) -> jax.Array:
         gap: air clearance upper array face to track top [m], 0 ≤ gap ≤ 2(h − d_tr).
         v: longitudinal speed [m/s], any sign (lift is even in v; 0 at v = 0).
     """
-    gap, v = as_float(gap), as_float(v)
-    _check_gap(params, gap)
+    gap_given, gap, v = gap, as_float(gap), as_float(v)
+    _check_gap(params, gap_given)
     check_finite("v", v)
     p = params
     k, d, y = p.k, p.d_tr, track_offset(p, gap)
     bracket = p.B01**2 * jnp.exp(2 * k * (y - d)) - p.B02**2 * jnp.exp(-2 * k * (y + d))
     s_lift, _ = _speed_factors(p, v)
-    return _prefactor(p) * bracket * s_lift
+    return _nan_if_far(p, gap_given, gap, _prefactor(p) * bracket * s_lift)
 
 
 def drag(params: HalbachParams, gap, v) -> jax.Array:
@@ -291,8 +320,8 @@ def drag(params: HalbachParams, gap, v) -> jax.Array:
         gap: air clearance upper array face to track top [m], 0 ≤ gap ≤ 2(h − d_tr).
         v: longitudinal speed [m/s], positive forward.
     """
-    gap, v = as_float(gap), as_float(v)
-    _check_gap(params, gap)
+    gap_given, gap, v = gap, as_float(gap), as_float(v)
+    _check_gap(params, gap_given)
     check_finite("v", v)
     p = params
     k, d, y = p.k, p.d_tr, track_offset(p, gap)
@@ -301,7 +330,7 @@ def drag(params: HalbachParams, gap, v) -> jax.Array:
     if p.drag_reading == "printed":
         pref = pref * jnp.exp(-4 * k * d)  # (e^{-2kd}-1)^2 = e^{-4kd} (e^{2kd}-1)^2
     _, s_drag = _speed_factors(p, v)
-    return pref * bracket**2 * s_drag
+    return _nan_if_far(p, gap_given, gap, pref * bracket**2 * s_drag)
 
 
 def equilibrium_gap(params: HalbachParams, v, load) -> jax.Array:
@@ -392,17 +421,25 @@ def _check_z(z) -> None:
     check_range("z", z, -LSM_Z_MAX, LSM_Z_MAX, unit="m (LSM fit range, |z| <= LSM_Z_MAX)")
 
 
+def _nan_if_far_z(z_given, z, out) -> jax.Array:
+    """``out`` with NaN where a traced offset has |z| > 2·LSM_Z_MAX (module docstring,
+    "Validation"); concrete offsets (``z_given``, as passed) were checked eagerly."""
+    if is_concrete(z_given):
+        return out
+    return nan_where(jnp.abs(z) > 2 * LSM_Z_MAX, out)
+
+
 def lsm_lateral(z) -> jax.Array:
     r"""LSM guidance force fit [N] (GA eq. 11): F = 1.53e6 z − 8.89e8 z³ + 1.412e11 z⁵.
 
     ``z``: lateral offset of the vehicle from the guideway centreline [m], |z| ≤ LSM_Z_MAX.
     Odd in z and restoring: the force on the vehicle along +z is −lsm_lateral(z).
     """
-    z = as_float(z)
-    _check_z(z)
+    z_given, z = z, as_float(z)
+    _check_z(z_given)
     c1, c3, c5 = LSM_LATERAL_COEFFS
     z2 = z * z
-    return z * (c1 + z2 * (c3 + z2 * c5))
+    return _nan_if_far_z(z_given, z, z * (c1 + z2 * (c3 + z2 * c5)))
 
 
 def lsm_lift(z) -> jax.Array:
@@ -412,8 +449,8 @@ def lsm_lift(z) -> jax.Array:
 
     ``z``: lateral offset of the vehicle from the guideway centreline [m], |z| ≤ LSM_Z_MAX.
     """
-    z = as_float(z)
-    _check_z(z)
+    z_given, z = z, as_float(z)
+    _check_z(z_given)
     c2, c4 = LSM_LIFT_COEFFS
     z2 = z * z
-    return z2 * (c2 + z2 * c4)
+    return _nan_if_far_z(z_given, z, z2 * (c2 + z2 * c4))
