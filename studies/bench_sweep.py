@@ -86,7 +86,7 @@ def nonlinear_case(setup, params):
 
     def trajectory(speed, seed):
         prof = setup.profile(seed)
-        road = guideway.profiles.Traverse(prof, speed)
+        road = guideway.profiles.Traverse(prof, speed, t_end=setup.t_end)
         r0, rd0 = road(0.0)
         traj = simulate(
             heave2dof.vector_field,
