@@ -92,6 +92,19 @@ def test_profile_sample_in_a_sweep_past_the_end_raises():
         sweep(case, {"speed": np.array([5.0, 10.0, 22.0])}, chunk_size=2, progress=False)
 
 
+def test_profile_sample_in_a_sweep_with_a_too_coarse_dt_raises():
+    # dt = 0.05 s is fine at 2 m/s (dx/V = 0.125 s) but aliases at 10 m/s (dx/V = 0.025 s); the
+    # span (5 samples) stays on the profile at both speeds
+    def case(speed):
+        r, _ = PROF.sample(speed, 0.05, 5)
+        return {"rms": jnp.sqrt(jnp.mean(r**2))}
+
+    ok = sweep(case, {"speed": np.array([1.0, 2.0])}, chunk_size=2, progress=False)
+    assert np.all(np.isfinite(ok["rms"].values))
+    with pytest.raises(Exception, match=r"dt must be <= pi/\(speed\*omega_max\)"):
+        sweep(case, {"speed": np.array([2.0, 10.0])}, chunk_size=2, progress=False)
+
+
 def test_traverse_checks_its_span_once_at_construction():
     # concrete: eager ValueError naming t_end/speed (and x_start)
     with pytest.raises(ValueError, match="t_end/speed"):
