@@ -25,10 +25,10 @@ one ``jit`` the last bit may differ, the check being a boundary for XLA's rewrit
 gradients flow through it.
 
 One exception, by design: functions that models evaluate *inside vector fields* at every solver
-step (the magnet force laws) never raise at run time, since an integrator's trial step (or
-diffrax's initial step-size probe) may visit a non-physical state that the solver then rejects.
-For their clearly non-physical traced inputs they return NaN instead (:func:`nan_where`), which
-diffrax treats as a rejected step; a solution that really goes there ends as a tier-3 result code.
+step (the magnet force laws) are not checked when traced: an integrator's trial step (or
+diffrax's initial step-size probe) may visit a non-physical state that the solver then rejects,
+so a raise would break valid solves, and a NaN there poisons reverse-mode gradients through the
+solve even for a rejected step (docs/errors.md).
 """
 
 from __future__ import annotations
@@ -163,12 +163,3 @@ def runtime_positive(
         return x
     bad = ~jnp.isfinite(x) | ((x < 0) if allow_zero else (x <= 0))
     return runtime_check(x, bad, positive_message(name, allow_zero=allow_zero, unit=unit))
-
-
-def nan_where(bad: Any, x: Any) -> Any:
-    """``x`` with NaN where ``bad`` (broadcast together), for the *state* arguments of force laws
-    evaluated at every solver step, which must not raise at run time (module docstring: a
-    trial step may visit a non-physical state; diffrax rejects a NaN step). Valid elements are
-    unchanged and their gradients too; no ``lax.cond``, one select. No physical units of its own
-    (``x`` keeps its unit). Source: ``jnp.where``."""
-    return jnp.where(bad, jnp.nan, x)

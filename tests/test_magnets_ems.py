@@ -180,25 +180,18 @@ def test_split_gradients_finite_at_zero_offset_and_zero_gap(reading):
         np.testing.assert_allclose(np.asarray(g0), np.asarray(g1), rtol=1e-5, atol=1e-6 * F_em)
 
 
-def test_traced_gaps_never_raise_closed_gaps_are_nan_and_vmap_matches_loop():
+def test_traced_gaps_are_not_checked_and_vmap_matches_loop():
     f = jax.jit(lambda i, z: ems.force(P, i, z))
     zs = jnp.array([0.006, 0.008, 0.012])
     np.testing.assert_allclose(
-        np.asarray(jax.vmap(lambda z: ems.force(P, 24.0, z))(zs)),
+        jax.vmap(f, in_axes=(None, 0))(24.0, zs),
         [float(ems.force(P, 24.0, float(z))) for z in zs],
         rtol=1e-14,
     )
-    # a traced closed gap (a solver's trial step may visit one) is NaN, never a finite force and
-    # never an error (docs/errors.md: per-step laws do not raise at run time)
-    assert np.isnan(float(f(24.0, -0.008))) and np.isnan(float(f(24.0, 0.0)))
-    assert np.isnan(float(jax.jit(lambda z: ems.inductance(P, z))(-0.008)))
-    assert np.isnan(float(jax.jit(lambda z: ems.flux_linkage(P, 24.0, z))(-0.008)))
-    assert np.isnan(float(jax.jit(lambda z: ems.current_rate(P, 36.0, 24.0, z, 0.0))(-0.008)))
-    assert np.isnan(float(jax.jit(lambda z: ems.nominal_current(P, 1e4, z))(-0.008)))
-    fz, fl = jax.jit(lambda dz: ems.split(P, 1e4, dz, 0.001))(-0.001)
-    assert np.isnan(float(fz)) and np.isnan(float(fl))
-    # valid traced gaps: the same values as the eager law, and finite gradients
-    assert float(f(24.0, 0.008)) == float(ems.force(P, 24.0, 0.008))
+    # deliberately unguarded when traced (docs/errors.md): the law runs at every solver step, a
+    # rejected trial step may visit a closed gap, and a NaN there would poison reverse-mode
+    # gradients through diffrax; so a traced closed gap gives the |z| force, finite
+    assert float(f(24.0, -0.008)) > 0
     dF = float(jax.grad(lambda z: ems.force(P, 24.0, z))(0.008))
     np.testing.assert_allclose(dF, -2 * float(ems.force(P, 24.0, 0.008)) / 0.008, rtol=1e-12)
 

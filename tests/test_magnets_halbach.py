@@ -313,26 +313,3 @@ def test_jit_and_vmap_match_eager_and_loops():
     )
     z = jnp.linspace(-0.04, 0.04, 9)
     np.testing.assert_allclose(jax.vmap(hb.lsm_lateral)(z), jax.jit(hb.lsm_lateral)(z), rtol=1e-14)
-
-
-def test_traced_far_extrapolation_is_nan_never_an_error_and_near_range_is_unchanged():
-    """Per-step laws never raise at run time (docs/errors.md); only a gap more than gap_max
-    outside [0, gap_max] (or |z| > 2·LSM_Z_MAX) is NaN. Just outside the range a solver may step
-    through the smooth law as before."""
-    g_max = float(P.gap_max)
-    gaps = np.array([-1.01 * g_max, -0.005, 0.02, 0.055, 2.01 * g_max, 0.5])
-    ref_lift, ref_drag = ref_forces(gaps, 9.0)
-    for fn, ref in ((hb.lift, ref_lift), (hb.drag, ref_drag)):
-        out = np.asarray(jax.jit(fn)(P, jnp.asarray(gaps), 9.0))
-        assert np.isnan(out[[0, 4, 5]]).all()  # not e.g. -4.9e11 N at 0.5 m
-        np.testing.assert_allclose(out[1:4], ref[1:4], rtol=1e-12)  # the smooth law, unguarded
-    np.testing.assert_allclose(
-        float(jax.jit(hb.lift)(P, 0.02, 9.0)), float(hb.lift(P, 0.02, 9.0)), rtol=1e-14
-    )
-    dl = jax.grad(lambda g: hb.lift(P, g, 9.0))(jnp.asarray(0.02))
-    assert np.isfinite(float(dl)) and float(dl) < 0
-    z = jnp.asarray([-2.01 * hb.LSM_Z_MAX, 0.01, 1.5 * hb.LSM_Z_MAX, 2.01 * hb.LSM_Z_MAX])
-    for fn in (hb.lsm_lateral, hb.lsm_lift):
-        out = np.asarray(jax.jit(fn)(z))
-        assert np.isnan(out[[0, 3]]).all() and np.isfinite(out[[1, 2]]).all()
-        np.testing.assert_allclose(out[1], float(fn(0.01)), rtol=1e-14)

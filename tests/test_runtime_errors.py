@@ -7,8 +7,9 @@ The exception class depends on the wrapper (an ``equinox.EquinoxRuntimeError`` u
 ``vmap``/``eqx.filter_jit``, an XLA runtime error under ``jax.jit``), so the tests match the
 message, which names the argument and the allowed range.
 
-Sections: guideway profiles (``Profile.sample``, ``Traverse``), guideway spectra, magnet force
-laws (which never raise: NaN), the EQX_ON_ERROR=nan mode. (lti/simulate cases are kept apart.)
+Sections: guideway profiles (``Profile.sample``, ``Traverse``), guideway spectra, the
+EQX_ON_ERROR=nan mode (magnet laws: tests/test_magnets_ems.py; per-step laws are unguarded;
+lti/simulate: tests/test_lti.py, tests/test_simulate.py, tests/test_runtime_nan_mode.py).
 """
 
 import json
@@ -25,7 +26,6 @@ import pytest
 
 from maglev_jax.guideway import profiles as pr
 from maglev_jax.guideway import spectra as sp
-from maglev_jax.magnets import ems, halbach
 from maglev_jax.simulate import simulate
 from maglev_jax.sweep import sweep
 
@@ -222,18 +222,6 @@ def test_spectra_valid_traced_values_are_unchanged_and_differentiable():
 
 
 # ------------------------------------------------------------------ magnet force laws
-
-
-def test_force_laws_never_raise_at_run_time_non_physical_state_is_nan():
-    """Per-step laws: a traced non-physical state (a solver's trial step may visit one) is NaN,
-    never an error and never a finite force; valid states are untouched."""
-    mp = ems.EMSMagnetParams.korea_urban()
-    f = jax.jit(lambda z: ems.force(mp, 24.0, z))
-    out = np.asarray(f(jnp.array([0.008, 0.0, -0.008])))
-    assert np.isfinite(out[0]) and np.isnan(out[1:]).all()  # was inf and the |z| force
-    hp = halbach.HalbachParams.ga_urban_maglev()
-    lift = np.asarray(jax.jit(lambda g: halbach.lift(hp, g, 9.0))(jnp.array([0.02, 0.5, -0.06])))
-    assert np.isfinite(lift[0]) and np.isnan(lift[1:]).all()  # was -4.9e11 N and 3.3e6 N
 
 
 # ------------------------------------------------------------------ EQX_ON_ERROR=nan

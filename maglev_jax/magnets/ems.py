@@ -107,19 +107,15 @@ Parameters not in the paper
 
 Validation (docs/errors.md): concrete gap ``z`` ≤ 0 (or NaN) raises ``ValueError`` naming ``z``;
 concrete ``dz`` < 0 in :func:`split` names ``dz``; non-physical parameters name the field.
-Traced values (inside ``jit``/``grad``/``vmap``, a solver):
-
-* the gap ``z`` of :func:`force`, :func:`inductance`, :func:`flux_linkage`,
-  :func:`current_rate` and ``dz`` of :func:`split` are *state* — these laws run at every solver
-  step, where an integrator's trial step may visit a closed gap and be rejected — so they never
-  raise: where z ≤ 0 (the law diverges at z = 0; below it the force is that of the gap |z|, as
-  if the magnet had passed through the rail, and the inductance is negative) and where dz < 0
-  they return NaN (diffrax rejects a NaN step; a solution that really closes the gap ends with
-  a failed-solve result code). Valid gaps give the same values and gradients as before;
-* :func:`nominal_current` (also evaluated inside vector fields, from the parameters) returns NaN
-  for z0 ≤ 0 (and, as before, for load < 0);
-* :func:`linearization` (set-up, not per step) raises at run time for i0 ≤ 0 or z0 ≤ 0
-  (``equinox.error_if``; NaN under ``EQX_ON_ERROR=nan``).
+Traced values (inside ``jit``/``grad``/``vmap``, a solver): the gap ``z`` of :func:`force`,
+:func:`inductance`, :func:`flux_linkage`, :func:`current_rate` and ``dz`` of :func:`split` are
+*state*, evaluated at every solver step, and are deliberately not checked: an integrator's trial
+step may visit a closed gap and be rejected, so a run-time raise would fire on valid solves, and
+a NaN there poisons reverse-mode gradients through diffrax even when the step is rejected (the
+EMS contact-speed tuning gradient became NaN with such a guard). A solution that really closes
+the gap shows in the models' gap outputs and contact events. :func:`linearization` (set-up, not
+per step) raises at run time for a traced i0 ≤ 0 or z0 ≤ 0 (``equinox.error_if``; NaN under
+``EQX_ON_ERROR=nan``); docs/errors.md.
 """
 
 from __future__ import annotations
@@ -136,7 +132,6 @@ from .._checks import (
     check_finite,
     check_positive,
     is_concrete,
-    nan_where,
     positive_message,
     runtime_checks,
 )
@@ -207,35 +202,27 @@ def _check_gap(name: str, z) -> None:
     check_positive(name, z, unit="m (the vertical airgap)")
 
 
-def _nan_if_closed(z, out):
-    """``out`` with NaN where a traced gap ``z`` is not > 0 (module docstring, "Validation");
-    concrete gaps were checked eagerly and pass through untouched."""
-    if is_concrete(z):
-        return out
-    return nan_where(~(as_float(z) > 0), out)
-
-
 def force(p: EMSMagnetParams, i, z) -> jax.Array:
     r"""Attraction F = (μ0N²A/4)(i/z)² [N] (eq. 3) for current ``i`` [A] and gap ``z`` [m] > 0.
 
     Even in i; positive (pulls the magnet towards the rail)."""
     _check_gap("z", z)
     check_finite("i", i)
-    z_given, i, z = z, as_float(i), as_float(z)
-    return _nan_if_closed(z_given, 0.5 * p.coil_constant * (i / z) ** 2)
+    i, z = as_float(i), as_float(z)
+    return 0.5 * p.coil_constant * (i / z) ** 2
 
 
 def inductance(p: EMSMagnetParams, z) -> jax.Array:
     r"""Coil inductance L(z) = μ0N²A/(2z) [H] (eq. 6) at gap ``z`` [m] > 0."""
     _check_gap("z", z)
-    return _nan_if_closed(z, p.coil_constant / as_float(z))
+    return p.coil_constant / as_float(z)
 
 
 def flux_linkage(p: EMSMagnetParams, i, z) -> jax.Array:
     r"""Flux linkage ψ = L(z) i = (μ0N²A/2) i/z [Wb] (the quantity differentiated in eq. 7)."""
     _check_gap("z", z)
     check_finite("i", i)
-    return _nan_if_closed(z, p.coil_constant * as_float(i) / as_float(z))
+    return p.coil_constant * as_float(i) / as_float(z)
 
 
 def current_rate(p: EMSMagnetParams, v, i, z, z_rate) -> jax.Array:
@@ -250,9 +237,8 @@ def current_rate(p: EMSMagnetParams, v, i, z, z_rate) -> jax.Array:
     _check_gap("z", z)
     for name, x in (("v", v), ("i", i), ("z_rate", z_rate)):
         check_finite(name, x)
-    z_given = z
     v, i, z, z_rate = (as_float(x) for x in (v, i, z, z_rate))
-    return _nan_if_closed(z_given, (v - p.R * i) * z / p.coil_constant + i * z_rate / z)
+    return (v - p.R * i) * z / p.coil_constant + i * z_rate / z
 
 
 def linearization(p: EMSMagnetParams, i0=None, z0=None) -> dict[str, jax.Array]:
@@ -299,7 +285,7 @@ def nominal_current(p: EMSMagnetParams, load, z0=None) -> jax.Array:
     z0 = p.z0 if z0 is None else z0
     check_positive("load", load, allow_zero=True, unit="N")
     _check_gap("z0", z0)
-    return _nan_if_closed(z0, as_float(z0) * jnp.sqrt(2.0 * as_float(load) / p.coil_constant))
+    return as_float(z0) * jnp.sqrt(2.0 * as_float(load) / p.coil_constant)
 
 
 def split(p: EMSMagnetParams, F_em, dz, dy) -> tuple[jax.Array, jax.Array]:
@@ -326,7 +312,6 @@ def split(p: EMSMagnetParams, F_em, dz, dy) -> tuple[jax.Array, jax.Array]:
     check_positive("dz", dz, allow_zero=True, unit="m (the vertical airgap)")
     check_finite("dy", dy)
     check_finite("F_em", F_em)
-    dz_given = dz
     F_em, dz, dy = as_float(F_em), as_float(dz), as_float(dy)
     origin = (dz == 0) & (dy == 0)
     # atan2's derivative is 0/0 at the origin only: evaluate it at a safe point there and mask
@@ -338,6 +323,4 @@ def split(p: EMSMagnetParams, F_em, dz, dy) -> tuple[jax.Array, jax.Array]:
     if p.split_reading == "printed":
         F_z = F_z + F_em * jnp.abs(dy) / p.w_m
     F_lateral = -F_em * k * dz * angle
-    if not is_concrete(dz_given):  # a traced negative gap: NaN, never raise (module docstring)
-        F_z, F_lateral = nan_where(dz < 0, F_z), nan_where(dz < 0, F_lateral)
     return F_z, F_lateral

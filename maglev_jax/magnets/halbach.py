@@ -102,18 +102,11 @@ The paper does not say whether the fits are per vehicle or per side; we take the
 
 Validation (docs/errors.md): concrete out-of-range ``gap``, non-finite ``v`` or
 ``|z| > LSM_Z_MAX`` raise ``ValueError`` naming the argument. Traced values (inside
-``jit``/``grad``/``vmap``, a solver) never raise: these laws run at every solver step, and a
-solver may step through them freely near and a little beyond the valid ranges (they are smooth
-everywhere; :mod:`maglev_jax.models.eds_rigid6dof` enforces the strict ranges itself). Only the
-clearly non-physical far extrapolation is refused, with NaN (which diffrax rejects as a step; a
-solution that really goes there ends with a failed-solve result code): :func:`lift` and
-:func:`drag` at a traced gap more than a whole clearance ``gap_max`` outside ``[0, gap_max]``,
-i.e. ``gap < −gap_max`` or ``gap > 2·gap_max`` (the track beyond an array: the dominant
-exponential has grown e^{2k·gap_max} ≈ 4.8-fold past its value at contact and keeps growing,
-to a lift of −4.9e11 N, 3·10⁶ times the vehicle's weight, at 0.5 m and 9 m/s), and
-:func:`lsm_lateral`/:func:`lsm_lift` at ``|z| > 2·LSM_Z_MAX`` (94.6 mm, where the fits give
-forces of the wrong sign, about three times the vehicle's weight). Non-finite inputs give NaN
-(or ±inf) as before. :func:`equilibrium_gap` keeps its documented traced behaviour (below).
+``jit``/``grad``/``vmap``, a solver) are not checked: these laws run at every solver step, a
+solver may step through them near and beyond the valid ranges (they are smooth everywhere;
+:mod:`maglev_jax.models.eds_rigid6dof` enforces the strict ranges itself), and neither a
+run-time raise (it would fire on rejected trial steps) nor a NaN (it poisons reverse-mode
+gradients through diffrax even when the step is rejected) is safe there (docs/errors.md).
 """
 
 from __future__ import annotations
@@ -132,7 +125,6 @@ from .._checks import (
     check_positive,
     check_range,
     is_concrete,
-    nan_where,
 )
 from .._params import ParamModule
 
@@ -255,16 +247,6 @@ def _check_gap(params: HalbachParams, gap) -> None:
         )
 
 
-def _nan_if_far(params: HalbachParams, gap_given, gap, out) -> jax.Array:
-    """``out`` with NaN where a traced gap lies more than ``gap_max`` outside [0, gap_max]
-    (module docstring, "Validation"); concrete gaps (``gap_given``, as passed) were checked
-    eagerly."""
-    if is_concrete((gap_given, params.h, params.d_tr)):
-        return out
-    g_max = params.gap_max
-    return nan_where((gap < -g_max) | (gap > 2 * g_max), out)
-
-
 def track_offset(params: HalbachParams, gap) -> jax.Array:
     """Offset y' = h − d_tr − gap of the track mid-plane from the centre between the arrays,
     positive towards the upper array [m] (the paper's y'; module docstring)."""
@@ -303,7 +285,7 @@ def lift(params: HalbachParams, gap, v) -> jax.Array:
     k, d, y = p.k, p.d_tr, track_offset(p, gap)
     bracket = p.B01**2 * jnp.exp(2 * k * (y - d)) - p.B02**2 * jnp.exp(-2 * k * (y + d))
     s_lift, _ = _speed_factors(p, v)
-    return _nan_if_far(p, gap_given, gap, _prefactor(p) * bracket * s_lift)
+    return _prefactor(p) * bracket * s_lift
 
 
 def drag(params: HalbachParams, gap, v) -> jax.Array:
@@ -330,7 +312,7 @@ def drag(params: HalbachParams, gap, v) -> jax.Array:
     if p.drag_reading == "printed":
         pref = pref * jnp.exp(-4 * k * d)  # (e^{-2kd}-1)^2 = e^{-4kd} (e^{2kd}-1)^2
     _, s_drag = _speed_factors(p, v)
-    return _nan_if_far(p, gap_given, gap, pref * bracket**2 * s_drag)
+    return pref * bracket**2 * s_drag
 
 
 def equilibrium_gap(params: HalbachParams, v, load) -> jax.Array:
@@ -421,14 +403,6 @@ def _check_z(z) -> None:
     check_range("z", z, -LSM_Z_MAX, LSM_Z_MAX, unit="m (LSM fit range, |z| <= LSM_Z_MAX)")
 
 
-def _nan_if_far_z(z_given, z, out) -> jax.Array:
-    """``out`` with NaN where a traced offset has |z| > 2·LSM_Z_MAX (module docstring,
-    "Validation"); concrete offsets (``z_given``, as passed) were checked eagerly."""
-    if is_concrete(z_given):
-        return out
-    return nan_where(jnp.abs(z) > 2 * LSM_Z_MAX, out)
-
-
 def lsm_lateral(z) -> jax.Array:
     r"""LSM guidance force fit [N] (GA eq. 11): F = 1.53e6 z − 8.89e8 z³ + 1.412e11 z⁵.
 
@@ -439,7 +413,7 @@ def lsm_lateral(z) -> jax.Array:
     _check_z(z_given)
     c1, c3, c5 = LSM_LATERAL_COEFFS
     z2 = z * z
-    return _nan_if_far_z(z_given, z, z * (c1 + z2 * (c3 + z2 * c5)))
+    return z * (c1 + z2 * (c3 + z2 * c5))
 
 
 def lsm_lift(z) -> jax.Array:
@@ -453,4 +427,4 @@ def lsm_lift(z) -> jax.Array:
     _check_z(z_given)
     c2, c4 = LSM_LIFT_COEFFS
     z2 = z * z
-    return _nan_if_far_z(z_given, z, z2 * (c2 + z2 * c4))
+    return z2 * (c2 + z2 * c4)
