@@ -222,8 +222,9 @@ class Params(ParamModule):
             )
         check_finite("bogie_offsets", self.bogie_offsets)
         # numpy, not jnp: inside jit a jnp product of two concrete fields is a tracer
-        car_end, car_pitch = (np.asarray(v) for v in (self.car_end, self.car_pitch))
-        if is_concrete((self.car_end, self.car_pitch)) and 2 * car_end > car_pitch:
+        if is_concrete((self.car_end, self.car_pitch)) and 2 * np.asarray(
+            self.car_end
+        ) > np.asarray(self.car_pitch):
             raise ValueError(
                 f"car_end must be at most car_pitch/2 = {float(self.car_pitch) / 2} m (the car "
                 f"bodies would overlap); got {float(self.car_end)}"
