@@ -307,7 +307,10 @@ def _freqresp_impl(A, B, C, D, omega, method):
         H = per_system(_freqresp_solve, A, B, C, D)
     elif method == "modal":
         cond = _eigvec_condition(A)  # (N,)
-        H = per_system(_freqresp_modal, A, B, C, D)
+        # the residue sum's own eig must not run beside this one: two batched LAPACK kernels at
+        # once can wedge jaxlib 0.10's CPU pool (docs/known-issues.md); the barrier orders them
+        A_after, cond = jax.lax.optimization_barrier((A, cond))
+        H = per_system(_freqresp_modal, A_after, B, C, D)
         # a defective or nearly defective A makes the residue sum wrong, not inaccurate by a
         # little: never hand that back as a number (docs/errors.md, the runtime tier)
         H = eqx.error_if(
