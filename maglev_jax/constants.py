@@ -1,0 +1,5 @@
+"""Physical constants used across maglev_jax, in SI units, defined once."""
+
+STANDARD_GRAVITY = 9.80665
+"""Standard acceleration of gravity g_n [m/s²] (3rd CGPM, 1901; exact by definition)."""
+
