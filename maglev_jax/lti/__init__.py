@@ -31,6 +31,7 @@ from ._analysis import (
     poles,
     to_control,
 )
+from ._connect import connect, feedback, parallel, series
 from ._freqresp import MODAL_COND_LIMIT, freqresp, freqresp_with_rate
 from ._statespace import StateSpace
 from ._time import DiscreteStateSpace as DiscreteStateSpace  # public type, not in __all__ as before
@@ -50,6 +51,10 @@ __all__ = [
     "hurwitz",
     "to_control",
     "MODAL_COND_LIMIT",
+    "feedback",
+    "series",
+    "parallel",
+    "connect",
 ]
 
 # document (and check, tests/test_api.py) the functions where users find them: maglev_jax.lti.
