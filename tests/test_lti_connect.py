@@ -1,12 +1,16 @@
-"""lti's interconnection blocks (feedback, series, parallel, connect) against python-control."""
+"""lti's interconnection blocks (feedback, series, parallel, connect) against python-control, and
+linearize on the model contract's args (drives.Args) against hand-derived matrices."""
 
 import control
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from maglev_jax import lti
+from maglev_jax import drives, lti
+from maglev_jax._checks import as_float
+from maglev_jax._params import ParamModule
 
 SEEDS = (0, 1, 2, 3)
 
@@ -257,3 +261,78 @@ def test_statespace_docs_state_units():
     docs = module_field_docs(lti.StateSpace)
     assert set(docs) == {"A", "B", "C", "D", "inputs", "outputs", "states", "name"}
     assert all(UNITS.search(d) or "static" in d for d in docs.values()), docs
+
+
+# --------------------------------------------------------------------------------------------
+# linearize on drives.Args
+# --------------------------------------------------------------------------------------------
+
+
+class _MSDParams(ParamModule):
+    mass: jax.Array = eqx.field(converter=as_float)
+    stiffness: jax.Array = eqx.field(converter=as_float)
+    damping: jax.Array = eqx.field(converter=as_float)
+    thrust: jax.Array = eqx.field(converter=as_float)
+    gains: jax.Array = eqx.field(converter=as_float, default=(1.0, 2.0))
+
+
+class _Shaker(eqx.Module):
+    amplitude: jax.Array
+    omega: jax.Array
+
+
+def _msd_field(t, y, args):
+    """m ẍ = −k (x − x_b) − c (ẋ − ẋ_b) + F + a sin(Ω t), the base at the drive's x_b(t)."""
+    p, drive, shaker = args
+    x, v = y
+    xb, vb = drive(t)
+    f = p.thrust + shaker.amplitude * jnp.sin(shaker.omega * t)
+    return jnp.stack([v, (-p.stiffness * (x - xb) - p.damping * (v - vb) + f) / p.mass])
+
+
+def _msd_outputs(t, y, args):
+    xb = args.drive.position(t)
+    return {"spring_force": args.params.stiffness * (y[0] - xb), "acc": _msd_field(t, y, args)[1]}
+
+
+def test_linearize_on_contract_args_matches_hand_derivation():
+    m, k, c, F, a, Om, v, x0, t = 2.0, 50.0, 3.0, 4.0, 0.6, 7.0, 12.0, 0.3, 0.4
+    args = drives.Args(_MSDParams(m, k, c, F), drives.ConstantSpeed(speed=v, start=x0),
+                       _Shaker(jnp.asarray(a), jnp.asarray(Om)))  # fmt: skip
+    inputs = ("drive.speed", "params.thrust", "excitation.amplitude", "drive.start")
+    y0 = np.array([0.1, -0.2])
+    sys = lti.linearize(_msd_field, y0, args, t=t, inputs=inputs, outputs=_msd_outputs,
+                        states=("x", "v"))  # fmt: skip
+    # x_b = start + speed·t, ẋ_b = speed: ∂/∂speed = (k t + c)/m, ∂/∂start = k/m
+    A = np.array([[0.0, 1.0], [-k / m, -c / m]])
+    B = np.array([[0.0, 0.0, 0.0, 0.0], [(k * t + c) / m, 1 / m, np.sin(Om * t) / m, k / m]])
+    C = np.array([[k, 0.0], A[1]])
+    D = np.array([[-k * t, 0.0, 0.0, -k], B[1]])
+    for got, want in ((sys.A, A), (sys.B, B), (sys.C, C), (sys.D, D)):
+        np.testing.assert_allclose(got, want, rtol=1e-14, atol=1e-14)
+    assert sys.inputs == inputs and sys.outputs == ("spring_force", "acc")
+    assert sys.states == ("x", "v")
+    # differentiable in the operating point's parameters (jit, and grad through the paths)
+    g = jax.grad(lambda s: lti.linearize(_msd_field, y0, args._replace(
+        drive=drives.ConstantSpeed(speed=s, start=x0)), t=t, inputs=inputs).B[1, 0])(v)
+    np.testing.assert_allclose(g, 0.0, atol=1e-14)  # B does not depend on the speed itself
+    gk = jax.grad(lambda kk: lti.linearize(_msd_field, y0, args._replace(
+        params=args.params.replace(stiffness=kk)), t=t, inputs=inputs).B[1, 0])(k)
+    np.testing.assert_allclose(gk, t / m, rtol=1e-14)
+
+
+def test_linearize_bad_paths_are_named():
+    args = drives.Args(_MSDParams(2.0, 50.0, 3.0, 4.0), drives.ConstantSpeed(speed=1.0), None)
+    y0 = np.zeros(2)
+    with pytest.raises(ValueError, match="'drive.sped'.*no field 'sped'"):
+        lti.linearize(_msd_field, y0, args, inputs=("drive.sped",))
+    with pytest.raises(ValueError, match="'params.gains' must be a scalar"):
+        lti.linearize(_msd_field, y0, args, inputs=("params.gains",))
+    with pytest.raises(ValueError, match="'params' must end at a scalar array leaf"):
+        lti.linearize(_msd_field, y0, args, inputs=("params",))
+    with pytest.raises(ValueError, match="'excitation.amplitude'"):
+        lti.linearize(_msd_field, y0, args, inputs=("excitation.amplitude",))
+    with pytest.raises(ValueError, match="malformed"):
+        lti.linearize(_msd_field, y0, args, inputs=("drive..speed",))
+    with pytest.raises(TypeError, match="str path"):
+        lti.linearize(_msd_field, y0, args, inputs=(3,))

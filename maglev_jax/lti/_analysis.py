@@ -6,12 +6,12 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
 
 from .._checks import is_concrete
+from .._paths import get_path, set_paths
 from ._statespace import StateSpace
 
 
@@ -61,10 +61,16 @@ def linearize(
     states: Sequence[str] | None = None,
 ) -> StateSpace:
     r"""The Jacobian linearisation of ``ẏ = f(t, y, args)`` about ``y0`` (forward-mode,
-    ``jax.jacfwd``): :math:`A = ∂f/∂y`, the columns of B are ∂f/∂(args.name) for each scalar field
-    named in ``inputs`` (an ``equinox.Module`` of parameters: e.g. a thrust or a command), and
-    C, D are ∂outputs/∂y, ∂outputs/∂(args.name) when ``outputs(t, y, args) -> dict`` of scalars
-    is given (C = I, the states, otherwise).
+    ``jax.jacfwd``): :math:`A = ∂f/∂y`, the columns of B are ∂f/∂u_j for each scalar u_j named in
+    ``inputs``, and C, D are ∂outputs/∂y, ∂outputs/∂u when ``outputs(t, y, args) -> dict`` of
+    scalars is given (C = I, the states, otherwise).
+
+    Each name in ``inputs`` is a dotted path into ``args`` (:mod:`maglev_jax._paths`): into the
+    model contract's ``drives.Args(params, drive, excitation)`` e.g. ``"params.thrust"``,
+    ``"drive.speed"`` or ``"excitation.amplitude"``; for an ``args`` that is itself an
+    ``equinox.Module`` of parameters, a bare field name (``"force"``) as before. The path must end
+    at a scalar leaf; it becomes the input's name in the StateSpace. A path that does not exist,
+    or ends at a non-scalar, is a ``ValueError`` naming it.
 
     ``y0`` need not be an equilibrium (f(y0) is not subtracted: the result describes deviations
     from the trajectory through y0 to first order only where f(y0) = 0 on the states kept).
@@ -77,18 +83,11 @@ def linearize(
     if y0.ndim != 1:
         raise ValueError(f"y0 must be a 1-D state vector; got shape {y0.shape}")
     inputs = tuple(inputs)
-    for name in inputs:
-        if not hasattr(args, name):
-            raise ValueError(f"inputs: args has no field {name!r}")
-        if jnp.ndim(getattr(args, name)) != 0:
-            raise ValueError(f"inputs: field {name!r} must be a scalar")
+    u0 = jnp.asarray([_scalar_input(args, p) for p in inputs], dtype=y0.dtype).reshape(len(inputs))
 
     def with_inputs(u):
-        if not inputs:
-            return args
-        return eqx.tree_at(lambda a: tuple(getattr(a, n) for n in inputs), args, tuple(u))
+        return set_paths(args, {p: u[i] for i, p in enumerate(inputs)})
 
-    u0 = jnp.asarray([getattr(args, n) for n in inputs], dtype=y0.dtype).reshape(len(inputs))
     f = lambda y, u: jnp.asarray(vector_field(t, y, with_inputs(u)))  # noqa: E731
     A, B = jax.jacfwd(f, argnums=(0, 1))(y0, u0)
     if outputs is None:
@@ -104,6 +103,26 @@ def linearize(
 
         C, D = jax.jacfwd(g, argnums=(0, 1))(y0, u0)
     return StateSpace(A, B, C, D, inputs=inputs or None, outputs=out_names, states=states)
+
+
+def _scalar_input(args, path: str):
+    """The value at ``path`` in ``args``, checked to be a scalar array leaf (trace-time)."""
+    if not isinstance(path, str):
+        raise TypeError(f"inputs: each input must be a str path such as 'drive.speed'; got "
+                        f"{path!r}")  # fmt: skip
+    try:
+        value = get_path(args, path)
+    except ValueError as e:
+        raise ValueError(f"inputs: {e}") from None
+    if not isinstance(value, (jax.Array, np.ndarray, np.generic, float, int)) or isinstance(
+        value, bool
+    ):
+        raise ValueError(
+            f"inputs: {path!r} must end at a scalar array leaf; got {type(value).__name__}"
+        )
+    if jnp.ndim(value) != 0:
+        raise ValueError(f"inputs: {path!r} must be a scalar; got shape {jnp.shape(value)}")
+    return value
 
 
 def characteristic_polynomial(A) -> jax.Array:
