@@ -35,7 +35,8 @@ from ._statespace import StateSpace
 __all__ = ["feedback", "series", "parallel", "connect"]
 
 #: ``I − D K`` counts as singular when its reciprocal condition number (smallest over largest
-#: singular value) is below this: the closed loop would then carry no correct digit.
+#: singular value) is below this: the loop solve's relative error, about eps/rcond, would then
+#: exceed 1e-3 (fewer than three correct digits in the closed loop).
 _RCOND_LIMIT = 1e3 * float(np.finfo(np.float64).eps)
 
 
