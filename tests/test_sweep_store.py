@@ -135,7 +135,7 @@ def test_reader_never_sees_a_half_written_chunk(full_store, ride_ref, monkeypatc
         f.truncate(f.tell() // 2)
         raise OSError("disk gone")
 
-    monkeypatch.setattr(sweep_module.np, "savez", crash_half_way)
+    monkeypatch.setattr(np, "savez", crash_half_way)  # the store writes chunks with np.savez
     with pytest.raises(OSError, match="disk gone"):
         run(store=full_store)
     monkeypatch.undo()
