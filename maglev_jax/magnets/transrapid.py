@@ -80,8 +80,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from maglev_jax._checks import as_float, check_positive, check_range, is_concrete
+from maglev_jax._interp import hermite_lookup, hermite_tangents
 from maglev_jax._params import ParamModule
-from maglev_jax.guideway.profiles import hermite_lookup, hermite_tangents
 
 __all__ = [
     "MagnetGeometry",
