@@ -1,5 +1,5 @@
-"""Tests for maglev_jax.guideway.geometry: the tangent/clothoid/arc alignment with cant, the
-segmented switch with knees, and chord offsets."""
+"""Tests for maglev_jax.guideway.geometry: the compound alignment (tangent/clothoid/arc curves
+with cant, compound arcs), the segmented switch with knees, and chord offsets."""
 
 import math
 
@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from scipy import integrate, special
 
+from maglev_jax.constants import STANDARD_GRAVITY
 from maglev_jax.guideway import geometry as ge
 
 KNEE = math.radians(2.3)
@@ -36,7 +37,7 @@ def heading_reference(R, lt, la, s1, s):
 
 @pytest.fixture(scope="module")
 def curve():
-    return ge.Alignment(
+    return ge.CompoundAlignment.clothoid_curve(
         radius=60.0, transition_length=24.0, arc_length=40.0, entry_tangent=10.0,
         arc_cant=math.radians(2.0),
     )  # fmt: skip
@@ -47,16 +48,19 @@ def switch():
     return ge.SegmentedSwitch.korea_urban()
 
 
-# Alignment: curvature, heading, position ---------------------------------------------------------
+# Clothoid curve: curvature, heading, position-----------------------------------------------------
 
 
 def test_key_points_and_total_angle(curve):
-    np.testing.assert_allclose(curve.key_points(), [10.0, 34.0, 74.0, 98.0], rtol=0, atol=1e-12)
+    # s = 0 (start of the entry tangent), TS, SC, CS, ST
+    np.testing.assert_allclose(
+        curve.key_points(), [0.0, 10.0, 34.0, 74.0, 98.0], rtol=0, atol=1e-12
+    )
     np.testing.assert_allclose(curve.length, 98.0)
     np.testing.assert_allclose(curve.total_angle(), (24.0 + 40.0) / 60.0, rtol=1e-14)
     # heading after the curve equals the total angle; right turn mirrors it
     np.testing.assert_allclose(curve.heading(150.0), curve.total_angle(), rtol=1e-14)
-    right = ge.Alignment(60.0, 24.0, 40.0, 10.0, turn="right")
+    right = ge.CompoundAlignment.clothoid_curve(60.0, 24.0, 40.0, 10.0, turn="right")
     np.testing.assert_allclose(right.heading(150.0), -curve.total_angle(), rtol=1e-14)
     np.testing.assert_allclose(right.y(120.0), -curve.y(120.0), rtol=1e-13)
 
@@ -137,7 +141,9 @@ def test_entry_clothoid_matches_the_fresnel_integrals(curve):
 
 def test_long_arc_stays_accurate():
     # a 270° arc (element heading change 4.7 rad): the per-element rule still matches quad
-    loop = ge.Alignment(radius=30.0, transition_length=15.0, arc_length=1.5 * math.pi * 30.0)
+    loop = ge.CompoundAlignment.clothoid_curve(
+        radius=30.0, transition_length=15.0, arc_length=1.5 * math.pi * 30.0
+    )
     s_end = float(loop.length) + 5.0
     s1, s2, s3, s4 = (float(p) for p in loop.key_points())
     pts = [s1, s2, *np.linspace(s2, s3, 7)[1:-1], s3, s4]
@@ -147,7 +153,9 @@ def test_long_arc_stays_accurate():
     np.testing.assert_allclose(loop.position(s_end), [x_ref, y_ref], rtol=1e-12, atol=1e-11)
     # three full turns (6π rad in one element) against the circle's closed form on the arc
     R = 10.0
-    coil = ge.Alignment(radius=R, transition_length=15.0, arc_length=6 * math.pi * R)
+    coil = ge.CompoundAlignment.clothoid_curve(
+        radius=R, transition_length=15.0, arc_length=6 * math.pi * R
+    )
     s_sc, s_cs = (float(p) for p in coil.key_points()[1:3])
     s = np.linspace(s_sc, s_cs, 41)
     th, th0 = np.asarray(coil.heading(s)), float(coil.heading(s_sc))
@@ -177,11 +185,11 @@ def test_cant_ramps_with_the_clothoid(curve):
 
 def test_unbalanced_acceleration_on_the_kimm_arcs():
     for radius, cant_deg in ((60.0, 2.0), (180.0, 2.5)):
-        al = ge.Alignment.kimm_curve(radius)
+        al = ge.CompoundAlignment.kimm_curve(radius)
         v = ge.KIMM_TEST_SPEED[radius]
-        s_arc = float(al.key_points()[1]) + 1.0
+        s_arc = float(al.key_points()[2]) + 1.0  # 1 m into the arc (after tangent, transition)
         psi = math.radians(cant_deg)
-        want = v**2 / radius * math.cos(psi) - ge.STANDARD_GRAVITY * math.sin(psi)
+        want = v**2 / radius * math.cos(psi) - STANDARD_GRAVITY * math.sin(psi)
         np.testing.assert_allclose(al.unbalanced_acceleration(s_arc, v), want, rtol=1e-13)
         assert 0.1 < want < 0.3  # 0.17 and 0.26 m/s²: mostly balanced by the cant
         np.testing.assert_allclose(al.unbalanced_acceleration(0.0, v), 0.0, atol=1e-15)
@@ -189,7 +197,7 @@ def test_unbalanced_acceleration_on_the_kimm_arcs():
 
 def test_gradients_with_respect_to_parameters_match_finite_differences(curve):
     def y_end(radius, lt):
-        al = ge.Alignment(radius, lt, 40.0, 10.0)
+        al = ge.CompoundAlignment.clothoid_curve(radius, lt, 40.0, 10.0)
         return al.y(120.0)
 
     g = jax.grad(y_end, argnums=(0, 1))(60.0, 24.0)
@@ -200,27 +208,30 @@ def test_gradients_with_respect_to_parameters_match_finite_differences(curve):
     np.testing.assert_allclose(g[1], fd_l, rtol=1e-7)
     # jit and vmap over parameters agree with eager calls
     radii = jnp.array([60.0, 120.0, 180.0])
-    batched = jax.jit(jax.vmap(lambda r: ge.Alignment(r, 24.0, 40.0, 10.0).y(120.0)))(radii)
+    clothoid_curve = ge.CompoundAlignment.clothoid_curve
+    batched = jax.jit(jax.vmap(lambda r: clothoid_curve(r, 24.0, 40.0, 10.0).y(120.0)))(radii)
     np.testing.assert_allclose(
-        batched, [ge.Alignment(float(r), 24.0, 40.0, 10.0).y(120.0) for r in radii], rtol=1e-13
+        batched, [clothoid_curve(float(r), 24.0, 40.0, 10.0).y(120.0) for r in radii], rtol=1e-13
     )
 
 
 def test_kimm_presets():
-    al = ge.Alignment.kimm_curve()
-    np.testing.assert_allclose(
-        [al.radius, al.transition_length, al.arc_cant], [180.0, 30.0, math.radians(2.5)]
-    )
-    al60 = ge.Alignment.kimm_curve(60.0)
-    np.testing.assert_allclose(
-        [al60.radius, al60.transition_length, al60.arc_cant], [60.0, 24.0, math.radians(2.0)]
-    )
-    # the 60 m clothoid keeps the 180 m curve's cant gradient
-    np.testing.assert_allclose(al60.arc_cant / al60.transition_length, al.arc_cant / 30.0)
-    assert ge.Alignment.kimm_curve(180.0, arc_length=80.0).arc_length == 80.0
-    assert ge.Alignment.kimm_curve(60.0, turn="right").total_angle() < 0
+    # 180 m: 30 m tangent, 30 m clothoid to 1/180 m⁻¹, 50 m arc, 30 m clothoid; 2.5° cant
+    al = ge.CompoundAlignment.kimm_curve()
+    np.testing.assert_allclose(al.lengths, [30.0, 30.0, 50.0, 30.0])
+    np.testing.assert_allclose(al.curvature_end, [0.0, 1 / 180, 1 / 180, 0.0], rtol=1e-14)
+    np.testing.assert_allclose(al.cant_end, math.radians(2.5) * np.array([0, 1, 1, 0]))
+    # 60 m: 24 m easement arcs of 200 m (the paper's compound entry), 2° cant
+    al60 = ge.CompoundAlignment.kimm_curve(60.0)
+    np.testing.assert_allclose(al60.lengths, [30.0, 24.0, 50.0, 24.0])
+    np.testing.assert_allclose(al60.curvature_start, [0.0, 1 / 200, 1 / 60, 1 / 200], rtol=1e-14)
+    np.testing.assert_allclose(al60.cant_end, math.radians(2.0) * np.array([0, 1, 1, 0]))
+    # the 60 m curve's easement arcs keep the 180 m curve's cant gradient (2.5°/30 m)
+    np.testing.assert_allclose(al60.cant_rate(40.0), al.cant_rate(45.0), rtol=1e-14)
+    assert float(ge.CompoundAlignment.kimm_curve(180.0, arc_length=80.0).lengths[2]) == 80.0
+    assert ge.CompoundAlignment.kimm_curve(60.0, turn="right").total_angle() < 0
     with pytest.raises(ValueError, match="radius"):
-        ge.Alignment.kimm_curve(100.0)
+        ge.CompoundAlignment.kimm_curve(100.0)
 
 
 @pytest.mark.parametrize(
@@ -236,11 +247,11 @@ def test_kimm_presets():
         ("turn", "up"),
     ],
 )
-def test_alignment_rejects_bad_values(field, value):
+def test_clothoid_curve_rejects_bad_values(field, value):
     kw = dict(radius=60.0, transition_length=24.0, arc_length=40.0, entry_tangent=0.0)
     kw[field] = value
     with pytest.raises(ValueError, match=field):
-        ge.Alignment(**kw)
+        ge.CompoundAlignment.clothoid_curve(**kw)
 
 
 # Segmented switch ---------------------------------------------------------------------------------
@@ -447,14 +458,22 @@ def test_tangent_offset_is_the_small_angle_chord_offset(compound):
             np.testing.assert_allclose(compound.tangent_offset(s0, xi), exact, rtol=2e-2)
 
 
-def test_compound_from_alignment_matches_the_alignment(curve):
-    c = ge.CompoundAlignment.from_alignment(curve)
+def test_clothoid_curve_matches_the_checked_curve_builder(curve):
+    # the traceable builder and curve(...) (concrete, validated) give the same alignment
+    c = ge.CompoundAlignment.curve(
+        60.0, arc_length=40.0, transition_length=24.0, entry_tangent=10.0,
+        cant=math.radians(2.0),
+    )  # fmt: skip
     s = np.linspace(-5.0, 130.0, 55)
     for name in ("curvature", "heading", "x", "y", "cant"):
         np.testing.assert_allclose(getattr(c, name)(s), getattr(curve, name)(s), atol=1e-12)
     np.testing.assert_allclose(
         c.unbalanced_acceleration(s, 8.0), curve.unbalanced_acceleration(s, 8.0), atol=1e-13
     )
+    # a concrete zero-length entry tangent or arc is left out (an element needs ℓ > 0)
+    bare = ge.CompoundAlignment.clothoid_curve(60.0, 24.0, 0.0)
+    np.testing.assert_allclose(bare.lengths, [24.0, 24.0])
+    np.testing.assert_allclose(bare.total_angle(), 24.0 / 60.0, rtol=1e-14)
     # a right turn mirrors curvature, cant (signed) and y
     right = ge.CompoundAlignment.kimm_curve(60.0, turn="right")
     left = ge.CompoundAlignment.kimm_curve(60.0)

@@ -2,8 +2,9 @@ r"""Horizontal guideway geometry as pure, differentiable functions of the distan
 travelled along the centreline.
 
 Frame: ``x`` along the entry tangent, ``y`` to its left (horizontal plane), heading ``θ`` from
-the x-axis, counter-clockwise positive [rad]; ``s = 0`` at the origin of the entry tangent
-(:class:`Alignment`) or at the switch entry (:class:`SegmentedSwitch`). The centreline obeys
+the x-axis, counter-clockwise positive [rad]; ``s = 0`` at the start of the first element
+(:class:`CompoundAlignment`) or at the switch entry (:class:`SegmentedSwitch`). The centreline
+obeys
 
 .. math::
 
@@ -14,20 +15,19 @@ with the curvature ``κ`` [1/m] (> 0 turning left). KIMM's guideway frame (PAPER
 rotates by this heading ``φ = θ`` about the vertical and then by the cant ``ψ`` about the
 tangent.
 
-* :class:`Alignment` — tangent → clothoid transition → circular arc → clothoid → tangent, with
-  the cant (superelevation) ramped linearly along the clothoids (KIMM test track, PAPERS.md §4).
-  ``κ`` is continuous and piecewise linear; ``dκ/ds`` jumps at the four
-  :meth:`Alignment.key_points` (tangent-to-spiral TS, spiral-to-curve SC, CS, ST), which is
-  where a vehicle's yaw acceleration jumps: pass ``key_points`` (divided by the speed) as
-  ``jump_ts``.
-* :class:`CompoundAlignment` — any sequence of elements of linearly varying curvature:
-  tangents, clothoids, circular and compound arcs, with curvature *steps* allowed between
-  them and a signed cant ramp; closed-form heading and heading integral, and
+* :class:`CompoundAlignment` — the alignment type: any sequence of elements of linearly
+  varying curvature — tangents, clothoids, circular and compound arcs, with curvature *steps*
+  allowed between them and a signed cant ramp; closed-form heading and heading integral, and
   :meth:`CompoundAlignment.tangent_offset` (the centreline's offset from a body's tangent,
-  which a vehicle model referenced to the track frame needs). :meth:`CompoundAlignment.curve`
-  builds symmetric curves from a radius and an arc length or a deflection (a clothoid longer
-  than the deflection allows is an error); :meth:`CompoundAlignment.kimm_curve` gives the
-  KIMM curves, the 60 m one entered through a 200 m-radius arc as the paper has it.
+  which a vehicle model referenced to the track frame needs). ``dκ/ds`` jumps (or κ steps) at
+  :meth:`CompoundAlignment.key_points`, which is where a vehicle's yaw acceleration jumps: pass
+  ``key_points`` (divided by the speed) as ``jump_ts``. Builders:
+  :meth:`CompoundAlignment.clothoid_curve` (tangent → clothoid → arc → clothoid, with the cant
+  ramped along the clothoids; differentiable in its lengths, radius and cant),
+  :meth:`CompoundAlignment.curve` (symmetric curves from a radius and an arc length or a
+  deflection, with clothoid or easement-arc transitions; a transition longer than the
+  deflection allows is an error) and :meth:`CompoundAlignment.kimm_curve` (the KIMM curves,
+  the 60 m one entered through a 200 m-radius arc as the paper has it; PAPERS.md §4).
 * :class:`SegmentedSwitch` — the Korean segmented switch (PAPERS.md §5): rigid straight
   segments whose joints each turn the heading by a knee angle (2.3°). The heading is piecewise
   constant with *physical* jumps and ``y(s)`` has kinks at the knees (continuous, with a slope
@@ -39,15 +39,14 @@ tangent.
   (bogie, car body) whose two reference points ride on it: the lateral-gap change of a rigid
   bogie spanning a knee or sitting in a curve.
 
-Accuracy of ``x(s)``, ``y(s)`` for :class:`Alignment`: the heading is exact (closed form, a
-piecewise quadratic); the position integrals are evaluated per element (clothoid in, arc,
-clothoid out) with a 20-point Gauss–Legendre rule on ``[s_k, s]`` — no small-angle
-approximation. The integrand ``sin θ`` with ``θ`` a polynomial of degree ≤ 2 is entire, and
-the 20-point rule (exact for polynomials of degree 39) converges faster than geometrically in
-the element's heading change ``Δθ``: the error
-stays at the rounding level (about 1e-13 m on curves of 100 m scale) for elements turning up
-to at least 6π rad (checked against the circle's closed form on the arc, the Fresnel integrals
-on the clothoid, and adaptive quadrature; see the tests). For
+Accuracy of ``x(s)``, ``y(s)`` for :class:`CompoundAlignment`: the heading is exact (closed
+form, a piecewise quadratic); the position integrals are evaluated per element with a 20-point
+Gauss–Legendre rule on ``[p_k, s]`` — no small-angle approximation. The integrand ``sin θ``
+with ``θ`` a polynomial of degree ≤ 2 is entire, and the 20-point rule (exact for polynomials
+of degree 39) converges faster than geometrically in the element's heading change ``Δθ``: the
+error stays at the rounding level (about 1e-13 m on curves of 100 m scale) for elements turning
+up to at least 6π rad (checked against the circle's closed form on the arc, the Fresnel
+integrals on the clothoid, and adaptive quadrature; see the tests). For
 :class:`SegmentedSwitch` positions are exact sums over straight pieces.
 
 All methods accept ``s`` of any shape (returning that shape), are ``jit``/``vmap``/``grad``
@@ -67,20 +66,23 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from maglev_jax._checks import as_float, check_choice, check_finite, check_positive, check_range
+from maglev_jax._checks import (
+    as_float,
+    check_choice,
+    check_finite,
+    check_positive,
+    check_range,
+    is_concrete,
+)
 from maglev_jax._params import ParamModule
+from maglev_jax.constants import STANDARD_GRAVITY
 
 __all__ = [
-    "Alignment",
     "CompoundAlignment",
     "SegmentedSwitch",
     "chord_offset",
     "KIMM_TEST_SPEED",
-    "STANDARD_GRAVITY",
 ]
-
-STANDARD_GRAVITY = 9.80665
-"""Standard gravity g [m/s²] used by :meth:`Alignment.unbalanced_acceleration`."""
 
 KIMM_TEST_SPEED = {60.0: 20.0 / 3.6, 180.0: 40.0 / 3.6}
 """Running speed [m/s] per KIMM curve radius [m] (KIMM Table 1 read column-wise: 60 m with
@@ -113,207 +115,6 @@ class _Path(Protocol):
 
 
 # --------------------------------------------------------------------------------------------
-# Tangent / clothoid / arc alignment
-# --------------------------------------------------------------------------------------------
-
-
-class Alignment(ParamModule):
-    r"""Tangent → clothoid → circular arc → clothoid → tangent, with a cant ramp (PAPERS.md §4).
-
-    Layout along ``s`` [m] (key points TS, SC, CS, ST):
-
-    ``s < s_TS = entry_tangent``: tangent, ``κ = 0``;
-    ``[s_TS, s_SC]`` (length ``L_t``): clothoid, ``κ = (s − s_TS)/(L_t R)``;
-    ``[s_SC, s_CS]`` (length ``L_a``): arc, ``κ = 1/R``;
-    ``[s_CS, s_ST]`` (length ``L_t``): clothoid, ``κ = (s_ST − s)/(L_t R)``;
-    ``s > s_ST``: tangent (the alignment continues straight both ways without end).
-
-    Heading (closed form, with the clipped element coordinates
-    ``u_1 = clip(s − s_TS, 0, L_t)``, ``u_2 = clip(s − s_SC, 0, L_a)``,
-    ``u_3 = clip(s − s_CS, 0, L_t)``)
-
-    .. math::
-
-        θ(s) = ±\frac{1}{R}\Bigl[\frac{u_1^2}{2L_t} + u_2 + u_3 - \frac{u_3^2}{2L_t}\Bigr],
-        \qquad θ_{total} = ±\frac{L_t + L_a}{R}
-
-    (``+`` for ``turn="left"``). The cant rises linearly from 0 to ``arc_cant`` along the entry
-    clothoid, stays on the arc and falls along the exit clothoid:
-    ``ψ(s) = arc_cant·R·|κ(s)|``
-    (superelevation toward the curve centre, i.e. the outer side raised; a positive value for
-    either turn).
-
-    Fields (float scalars; batch them with ``vmap``):
-    """
-
-    radius: jax.Array = eqx.field(converter=as_float)
-    """Radius R of the circular arc [m] (> 0)."""
-    transition_length: jax.Array = eqx.field(converter=as_float)
-    """Length L_t of each clothoid transition [m] (> 0)."""
-    arc_length: jax.Array = eqx.field(converter=as_float)
-    """Length L_a of the circular arc [m] (>= 0)."""
-    entry_tangent: jax.Array = eqx.field(converter=as_float, default=0.0)
-    """Length of the entry tangent from s = 0 to the start of the first clothoid [m] (>= 0)."""
-    arc_cant: jax.Array = eqx.field(converter=as_float, default=0.0)
-    """Cant (superelevation angle) on the arc [rad], in [-π/4, π/4] (a guard against degrees)."""
-    turn: str = eqx.field(static=True, default="left")
-    """"left" (κ > 0, y grows) or "right" (κ < 0); static structure (a string, no units)."""
-
-    def __check_init__(self):
-        check_positive("radius", self.radius, unit="m")
-        check_positive("transition_length", self.transition_length, unit="m")
-        check_positive("arc_length", self.arc_length, allow_zero=True, unit="m")
-        check_positive("entry_tangent", self.entry_tangent, allow_zero=True, unit="m")
-        check_range("arc_cant", self.arc_cant, -math.pi / 4, math.pi / 4, unit="rad")
-        check_choice("turn", self.turn, _TURNS)
-
-    @classmethod
-    def kimm_curve(cls, radius: float = 180.0, **overrides) -> Alignment:
-        r"""The KIMM test-track curves (PAPERS.md §4; KIMM §2.1 and Table 1).
-
-        ``radius`` 180 m: 30 m clothoids (§2.1) and 2.5° cant (Table 1 read column-wise; the
-        §2.1 text's "38 cant angle" is OCR for 3°, the test track's value — Table 1 is the
-        simulation's). ``radius`` 60 m: 2° cant (Table 1). The paper eases the 60 m curve with a
-        200 m-radius arc "instead of a transition section" (a compound curve, curvature steps
-        0 → 1/200 → 1/60 m⁻¹); this preset replaces that by a clothoid of 24 m (assumed: the
-        180 m curve's cant gradient, 2.5°/30 m, applied to 2°).
-        :meth:`CompoundAlignment.kimm_curve` has the paper's compound version.
-
-        Not given by the paper (assumed, override as needed): ``arc_length`` 50 m (about twice
-        the two-car train, so both cars settle on the arc), ``entry_tangent`` 30 m, a left turn.
-        Matching speeds: :data:`KIMM_TEST_SPEED`. Keyword overrides replace fields.
-        """
-        table = {
-            180.0: dict(transition_length=30.0, arc_cant=_deg(2.5)),
-            60.0: dict(transition_length=24.0, arc_cant=_deg(2.0)),
-        }
-        key = float(radius)
-        if key not in table:
-            raise ValueError(
-                f"radius must be one of {tuple(table)} m (the KIMM test curves); got {radius!r} "
-                "(build Alignment(...) directly for other curves)"
-            )
-        values = dict(radius=key, arc_length=50.0, entry_tangent=30.0, turn="left", **table[key])
-        return cls(**{**values, **overrides})
-
-    # -- structure ----------------------------------------------------------------------------
-
-    @property
-    def _sign(self) -> float:
-        return 1.0 if self.turn == "left" else -1.0
-
-    def key_points(self) -> jax.Array:
-        """Positions s of TS, SC, CS, ST [m], shape (4,): where dκ/ds (and the cant rate)
-        jump."""
-        s1 = self.entry_tangent
-        s2 = s1 + self.transition_length
-        s3 = s2 + self.arc_length
-        s4 = s3 + self.transition_length
-        return jnp.stack([s1, s2, s3, s4])
-
-    @property
-    def length(self) -> jax.Array:
-        """Distance from s = 0 to the end of the exit clothoid (ST) [m]."""
-        return self.entry_tangent + 2 * self.transition_length + self.arc_length
-
-    def total_angle(self) -> jax.Array:
-        """Heading change over the whole curve ±(L_t + L_a)/R [rad]."""
-        return self._sign * (self.transition_length + self.arc_length) / self.radius
-
-    def _element_coordinates(self, s):
-        s = as_float(s)
-        s1, s2, s3, _ = self.key_points()
-        lt, la = self.transition_length, self.arc_length
-        u1 = jnp.clip(s - s1, 0.0, lt)
-        u2 = jnp.clip(s - s2, 0.0, la)
-        u3 = jnp.clip(s - s3, 0.0, lt)
-        return u1, u2, u3
-
-    # -- curvature, heading, cant -------------------------------------------------------------
-
-    @_kernel
-    def curvature(self, s) -> jax.Array:
-        r"""Curvature κ(s) [1/m]: continuous, piecewise linear (C⁰), ±1/R on the arc."""
-        u1, _, u3 = self._element_coordinates(s)
-        return self._sign * (u1 - u3) / (self.transition_length * self.radius)
-
-    @_kernel
-    def curvature_rate(self, s) -> jax.Array:
-        r"""dκ/ds [1/m²]: ±1/(L_t R) on the entry clothoid, ∓1/(L_t R) on the exit one, else 0
-        (piecewise constant; at a key point the value of the element after it)."""
-        s = as_float(s)
-        s1, s2, s3, s4 = self.key_points()
-        rate = 1.0 / (self.transition_length * self.radius)
-        entering = (s >= s1) & (s < s2)
-        leaving = (s >= s3) & (s < s4)
-        return self._sign * rate * (entering.astype(s.dtype) - leaving.astype(s.dtype))
-
-    @_kernel
-    def heading(self, s) -> jax.Array:
-        r"""Heading θ(s) [rad] from the entry tangent (closed form, C¹ in s)."""
-        u1, u2, u3 = self._element_coordinates(s)
-        lt = self.transition_length
-        return self._sign * (u1**2 / (2 * lt) + u2 + u3 - u3**2 / (2 * lt)) / self.radius
-
-    @_kernel
-    def cant(self, s) -> jax.Array:
-        r"""Cant ψ(s) [rad]: ``arc_cant``·R·|κ(s)|, ramped linearly along the clothoids (C⁰)."""
-        u1, _, u3 = self._element_coordinates(s)
-        return self.arc_cant * (u1 - u3) / self.transition_length
-
-    @_kernel
-    def unbalanced_acceleration(self, s, speed, g: float = STANDARD_GRAVITY) -> jax.Array:
-        r"""Lateral acceleration not balanced by the cant, in the track plane [m/s²]:
-        ``V²|κ(s)|·cos ψ − g·sin ψ`` (> 0 toward the outside of the curve), for the speed V
-        [m/s]."""
-        psi = self.cant(s)
-        return as_float(speed) ** 2 * jnp.abs(self.curvature(s)) * jnp.cos(psi) - g * jnp.sin(psi)
-
-    # -- position -----------------------------------------------------------------------------
-
-    def _element_headings(self):
-        """Per element (clothoid in, arc, clothoid out): θ = θ_0 + a·v + b·v² in the element
-        coordinate v, as three (3,) arrays (θ_0, a, b)."""
-        lt, la, r = self.transition_length, self.arc_length, self.radius
-        zero = jnp.zeros_like(r)
-        theta0 = jnp.stack([zero, lt / (2 * r), (lt / 2 + la) / r])
-        a = jnp.stack([zero, 1 / r, 1 / r])
-        b = jnp.stack([1 / (2 * lt * r), zero, -1 / (2 * lt * r)])
-        return self._sign * theta0, self._sign * a, self._sign * b
-
-    def _coordinate(self, s, fn, before):
-        s = as_float(s)
-        u = jnp.stack(self._element_coordinates(s), axis=-1)  # (..., 3)
-        theta0, a, b = self._element_headings()
-        # ∫_0^u fn(θ(v)) dv per element by Gauss–Legendre on [0, u]: one (..., 3, 20) batch
-        nodes = jnp.asarray(0.5 * (_GL_NODES + 1.0), dtype=u.dtype)
-        weights = jnp.asarray(0.5 * _GL_WEIGHTS, dtype=u.dtype)
-        v = u[..., None] * nodes
-        theta = theta0[:, None] + (a[:, None] + b[:, None] * v) * v
-        inside = jnp.sum(u * jnp.sum(weights * fn(theta), axis=-1), axis=-1)
-        after = jnp.maximum(s - self.key_points()[3], 0.0) * fn(self.total_angle())
-        return before + inside + after
-
-    @_kernel
-    def x(self, s) -> jax.Array:
-        r"""Position along the entry tangent x(s) = ∫₀ˢ cos θ du [m] (x = s before TS)."""
-        s = as_float(s)
-        return self._coordinate(s, jnp.cos, jnp.minimum(s, self.entry_tangent))
-
-    @_kernel
-    def y(self, s) -> jax.Array:
-        r"""Lateral position of the centreline relative to the entry tangent
-        y(s) = ∫₀ˢ sin θ du [m] (> 0 to the left)."""
-        s = as_float(s)
-        return self._coordinate(s, jnp.sin, jnp.zeros_like(s))
-
-    @_kernel
-    def position(self, s) -> tuple[jax.Array, jax.Array]:
-        """Centreline point (x(s), y(s)) [m]."""
-        return self.x(s), self.y(s)
-
-
-# --------------------------------------------------------------------------------------------
 # Compound alignment: any sequence of tangents, clothoids and (compound) arcs
 # --------------------------------------------------------------------------------------------
 
@@ -342,14 +143,14 @@ class CompoundAlignment(ParamModule):
         Θ(s) = \int_0^s θ = \sum_k θ(p_k)\,u_k + κ^0_k\frac{u_k^2}{2}
                + (κ^1_k − κ^0_k)\frac{u_k^3}{6ℓ_k} + θ_{end}\,(s − p_n)^+
 
-    with ``u_k = clip(s − p_k, 0, ℓ_k)``. Positions ``x, y`` use the per-element 20-point
-    Gauss–Legendre rule of :class:`Alignment` (rounding-level accuracy, module docstring).
+    with ``u_k = clip(s − p_k, 0, ℓ_k)``. Positions ``x, y`` use a per-element 20-point
+    Gauss–Legendre rule (rounding-level accuracy, module docstring).
 
     Signs: κ > 0 turns left (towards +y); the cant φ is the signed bank angle of the track plane
-    [rad], > 0 when the right side is raised (the bank a left turn wants), so for a left turn it
-    equals :meth:`Alignment.cant` and for a right turn its negative. Build curves with
+    [rad], > 0 when the right side is raised (the bank a left turn wants), so a right turn has
+    φ < 0. Build curves with :meth:`clothoid_curve` (tangent, clothoids, arc; traceable),
     :meth:`curve` (radius, deflection, clothoid or easement-arc transitions, cant) or
-    :meth:`kimm_curve`; :meth:`from_alignment` converts an :class:`Alignment`.
+    :meth:`kimm_curve`.
 
     Fields (float arrays of shape ``(n,)``, the differentiable leaves; stack several with
     ``jax.tree.map(jnp.stack, ...)`` to ``vmap`` over curves of equal ``n``):
@@ -382,6 +183,60 @@ class CompoundAlignment(ParamModule):
         check_range("cant_end", self.cant_end, -math.pi / 4, math.pi / 4, unit="rad")
 
     # -- builders -----------------------------------------------------------------------------
+
+    @classmethod
+    def clothoid_curve(
+        cls,
+        radius: Any,
+        transition_length: Any,
+        arc_length: Any,
+        entry_tangent: Any = 0.0,
+        arc_cant: Any = 0.0,
+        turn: str = "left",
+    ) -> CompoundAlignment:
+        r"""Tangent → clothoid → circular arc → clothoid → tangent, with a cant ramp [m, rad]
+        (PAPERS.md §4; the KIMM test track's layout).
+
+        Elements: the entry tangent (length ``entry_tangent``, from s = 0 to TS), a clothoid of
+        ``transition_length`` L_t (κ from 0 to ±1/R), the arc of ``radius`` R and
+        ``arc_length`` L_a, a clothoid back to κ = 0 (ST); after ST the alignment continues
+        straight. With ``u_1 = clip(s − s_TS, 0, L_t)``, ``u_2 = clip(s − s_SC, 0, L_a)``,
+        ``u_3 = clip(s − s_CS, 0, L_t)``
+
+        .. math::
+
+            θ(s) = ±\frac{1}{R}\Bigl[\frac{u_1^2}{2L_t} + u_2 + u_3 - \frac{u_3^2}{2L_t}\Bigr],
+            \qquad θ_{total} = ±\frac{L_t + L_a}{R}
+
+        (``+`` for ``turn="left"``); κ is continuous and piecewise linear and dκ/ds jumps at
+        TS, SC, CS, ST. The cant rises linearly from 0 to ``arc_cant`` [rad] along the entry
+        clothoid, stays on the arc and falls along the exit one, ``|φ(s)| = arc_cant·R·|κ(s)|``
+        (towards the curve centre for ``arc_cant`` > 0: φ = +arc_cant on a left arc, −arc_cant
+        on a right one).
+
+        Unlike :meth:`curve`, the numbers may be traced (``jit``/``vmap``/``grad`` over the
+        radius, lengths and cant); only ``turn`` is structure. A *concrete* zero
+        ``entry_tangent`` or ``arc_length`` leaves that element out (an element needs ℓ > 0),
+        so they must be > 0 when traced. Raises ``ValueError`` naming the argument for concrete
+        bad values: ``radius``, ``transition_length`` not finite and > 0; ``arc_length``,
+        ``entry_tangent`` < 0; ``arc_cant`` outside [-π/4, π/4] (a guard against degrees);
+        ``turn`` not "left"/"right".
+        """
+        check_positive("radius", radius, unit="m")
+        check_positive("transition_length", transition_length, unit="m")
+        check_positive("arc_length", arc_length, allow_zero=True, unit="m")
+        check_positive("entry_tangent", entry_tangent, allow_zero=True, unit="m")
+        check_range("arc_cant", arc_cant, -math.pi / 4, math.pi / 4, unit="rad")
+        check_choice("turn", turn, _TURNS)
+        sign = 1.0 if turn == "left" else -1.0
+        r, lt, la, le, psi = map(
+            as_float, (radius, transition_length, arc_length, entry_tangent, arc_cant)
+        )
+        k, phi, z = sign / r, sign * psi, jnp.zeros_like(r)
+        # (length, κ0, κ1, φ0, φ1): entry tangent, clothoid in, arc, clothoid out
+        pieces = [(le, z, z, z, z), (lt, z, k, z, phi), (la, k, k, phi, phi), (lt, k, z, phi, z)]
+        pieces = [pc for pc in pieces if not (is_concrete(pc[0]) and float(pc[0]) == 0.0)]
+        return cls(*(jnp.stack(jnp.broadcast_arrays(*col)) for col in zip(*pieces, strict=True)))
 
     @classmethod
     def curve(
@@ -486,7 +341,9 @@ class CompoundAlignment(ParamModule):
     def kimm_curve(cls, radius: float = 180.0, **overrides) -> CompoundAlignment:
         r"""The KIMM test-track curves (PAPERS.md §4; KIMM §2.1 and Table 1) [m, rad].
 
-        ``radius`` 180 m: 30 m clothoids and 2.5° cant (as :meth:`Alignment.kimm_curve`).
+        ``radius`` 180 m: 30 m clothoids (§2.1) and 2.5° cant (Table 1 read column-wise; the
+        §2.1 text's "38 cant angle" is OCR for 3°, the test track's value — Table 1 is the
+        simulation's).
         ``radius`` 60 m: entered and left through a **200 m-radius arc** "instead of a
         transition section" (KIMM §2.1): curvature steps 0 → 1/200 → 1/60 m⁻¹, 2° cant.
         Not given by the paper (assumed, override as needed): the easement arcs' length 24 m
@@ -511,16 +368,6 @@ class CompoundAlignment(ParamModule):
         if "deflection" in overrides and "arc_length" not in overrides:
             values.pop("arc_length")
         return cls.curve(key, **values)
-
-    @classmethod
-    def from_alignment(cls, al: Alignment, exit_tangent: float = 0.0) -> CompoundAlignment:
-        """The same curve [m] as an :class:`Alignment` (tangent, clothoids, arc, cant ramps;
-        PAPERS.md §4), as a compound alignment of four or five elements."""
-        return cls.curve(
-            float(al.radius), arc_length=float(al.arc_length),
-            transition_length=float(al.transition_length), entry_tangent=float(al.entry_tangent),
-            exit_tangent=exit_tangent, cant=float(al.arc_cant), turn=al.turn,
-        )  # fmt: skip
 
     @classmethod
     def straight(cls, length: float = 100.0) -> CompoundAlignment:
@@ -637,7 +484,8 @@ class CompoundAlignment(ParamModule):
         r"""Signed lateral acceleration not balanced by the cant, in the track plane [m/s²]:
         ``V²κ(s)·cos φ − g·sin φ`` for the speed V [m/s] (PAPERS.md §4). For a left turn it is
         > 0 when the centrifugal force (towards −y, the outside) exceeds the cant's share of
-        gravity, and equals :meth:`Alignment.unbalanced_acceleration`."""
+        gravity (for a right turn, < 0 in that case); ``g`` defaults to
+        :data:`maglev_jax.constants.STANDARD_GRAVITY`."""
         phi = self.cant(s)
         return as_float(speed) ** 2 * self.curvature(s) * jnp.cos(phi) - g * jnp.sin(phi)
 
@@ -839,7 +687,7 @@ def chord_offset(path: _Path, s, s_rear, s_front) -> jax.Array:
     gives 0; a chord of length c centred on a knee Δθ gives ``−(c/2)·sin(Δθ/2)`` at the knee
     (2.3°, 2.6 m bogie: −26 mm); a chord centred on an arc of radius R gives the versine
     ``−R(1 − cos(c/2R)) ≈ −c²/(8R)`` at its middle (both negative for a left turn, whose
-    centreline bulges to the right of the chord). ``path`` is an :class:`Alignment` or a
+    centreline bulges to the right of the chord). ``path`` is a :class:`CompoundAlignment` or a
     :class:`SegmentedSwitch` (anything with ``position(s) -> (x, y)``); the arguments broadcast.
     Used for the bogie spanning a knee of the segmented switch (PAPERS.md §5).
     """
