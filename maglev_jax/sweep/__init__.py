@@ -168,3 +168,9 @@ __all__ = [
     "SweepStalledError",
     "SweepStoreLockedError",
 ]
+
+# The public objects are defined in private modules; they are documented (and pickled, and
+# named in tracebacks) as members of maglev_jax.sweep.
+for _obj in (sweep, open_store, SweepStalledError, SweepStoreLockedError):
+    _obj.__module__ = __name__
+del _obj

@@ -46,8 +46,8 @@ documented there).
 
 from maglev_jax._interp import hermite_lookup, hermite_tangents
 
-from ._profile import Profile, Traverse
-from ._synthesis import random_walk_modules, synthesize
+from .profile import Profile, Traverse
+from .synthesis import random_walk_modules, synthesize
 
 __all__ = [
     "Profile",

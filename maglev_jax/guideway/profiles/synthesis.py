@@ -20,7 +20,7 @@ from maglev_jax._checks import (
     is_concrete,
 )
 
-from ._profile import (
+from .profile import (
     Profile,
     _check_key,
     _float_array,
