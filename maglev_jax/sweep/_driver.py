@@ -40,7 +40,6 @@ from ._progress import _advance, _progress_bar
 from ._store import (
     _allocate,
     _check_new_store_dir,
-    _chunk_path,
     _load_finished,
     _make_store_dir,
     _read_meta,
@@ -290,7 +289,7 @@ class _ChunkSink:
         for k, a in arrays.items():
             self.results[k][lo : lo + n] = a
         if self.path is not None and self.is_writer:
-            _save_chunk(_chunk_path(self.path, i), arrays, self.identity, i)
+            _save_chunk(self.path, i, arrays, self.identity)
         self.n_saved += 1
         _advance(self.bar, i, self.n_chunks, n)
         if self.on_chunk is not None:

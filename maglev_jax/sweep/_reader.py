@@ -4,15 +4,14 @@ identity and index (takes no lock)."""
 from __future__ import annotations
 
 import os
-import warnings
 from pathlib import Path
 
 import numpy as np
 
-from ._grid import _chunk_len, _dataset, _identity_attrs
+from ._grid import _dataset, _identity_attrs
 from ._identity import _axes_hash, _identity_sha256
 from ._lock import _LOCK, _holder_text, _read_lock
-from ._store import _allocate, _check_format, _chunk_path, _read_chunk, _read_meta
+from ._store import _check_format, _read_all_chunks, _read_meta
 
 
 def open_store(store: str | os.PathLike):
@@ -56,7 +55,7 @@ def open_store(store: str | os.PathLike):
     }
     if _axes_hash(axes) != meta["axes_sha256"]:
         raise ValueError(f"store {str(path)!r}: axis values do not match axes_sha256 in meta.json")
-    chunk_size, n_cases, n_chunks = meta["chunk_size"], meta["n_cases"], meta["n_chunks"]
+    n_chunks = meta["n_chunks"]
     writing = ""
     holder = _read_lock(path / _LOCK, wait_s=0.0)
     if holder is not None:
@@ -67,25 +66,7 @@ def open_store(store: str | os.PathLike):
             f"store {str(path)!r} is incomplete: no chunk was finished (missing chunks 0-"
             f"{n_chunks - 1}){writing}; rerun sweep with the same arguments to finish it"
         )
-    results = _allocate(outputs, n_cases)
-    bad: list[tuple[int, str]] = []
-    for i in range(n_chunks):
-        file = _chunk_path(path, i)
-        arrays, reason = _read_chunk(
-            file, outputs, _chunk_len(i, chunk_size, n_cases), meta["identity_sha256"], i
-        )
-        if arrays is None:
-            if reason is not None:
-                warnings.warn(
-                    f"sweep store chunk {str(file)!r} is unusable ({reason})",
-                    RuntimeWarning,
-                    stacklevel=2,
-                )
-            bad.append((i, reason or "missing"))
-            continue
-        lo = i * chunk_size
-        for k, a in arrays.items():
-            results[k][lo : lo + a.shape[0]] = a
+    results, bad = _read_all_chunks(path, meta, outputs)
     if bad:
         shown = ", ".join(str(i) for i, _ in bad[:20]) + (", ..." if len(bad) > 20 else "")
         why = "; ".join(f"chunk {i}: {r}" for i, r in bad[:5]) + ("; ..." if len(bad) > 5 else "")

@@ -5,8 +5,9 @@ This module is the seam between the sweep driver and the file format: the driver
 :func:`~maglev_jax.sweep.open_store` use only :data:`STORE_FORMAT`, :func:`_check_format`,
 :func:`_make_store_dir`, :func:`_check_new_store_dir`, :func:`_remove_stale_temporaries`,
 :func:`_read_meta`, :func:`_write_meta`, :func:`_allocate`, :func:`_load_finished`,
-:func:`_save_chunk`, :func:`_chunk_path` and :func:`_read_chunk`. Another format (e.g. zarr)
-replaces these and bumps :data:`STORE_FORMAT`; the identity, the lock and the driver stay."""
+:func:`_save_chunk` and :func:`_read_all_chunks` (chunk file names stay in here). Another
+format (e.g. zarr) replaces these and bumps :data:`STORE_FORMAT`; the identity, the lock and
+the driver stay."""
 
 from __future__ import annotations
 
@@ -173,9 +174,37 @@ def _load_finished(path, outputs, results, ident, is_writer) -> np.ndarray:
     return done
 
 
-def _save_chunk(file: Path, arrays: dict[str, np.ndarray], identity: str, index: int) -> None:
+def _save_chunk(path: Path, index: int, arrays: dict[str, np.ndarray], identity: str) -> None:
+    """Write chunk ``index`` of the store at ``path``, tagged with the sweep's identity."""
     tagged = {**arrays, _CHUNK_IDENTITY: np.array(identity), _CHUNK_INDEX: np.array(index)}
-    _write_atomic(file, lambda f: np.savez(f, **tagged))
+    _write_atomic(_chunk_path(path, index), lambda f: np.savez(f, **tagged))
+
+
+def _read_all_chunks(path: Path, meta: dict, outputs: list[dict]):
+    """Every chunk of a store, for :func:`~maglev_jax.sweep.open_store`: ``(results, bad)`` with
+    ``bad`` the ``(index, reason)`` of each missing or unusable chunk (each unusable one also
+    warned about, at the caller of ``open_store``)."""
+    chunk_size, n_cases, n_chunks = meta["chunk_size"], meta["n_cases"], meta["n_chunks"]
+    results = _allocate(outputs, n_cases)
+    bad: list[tuple[int, str]] = []
+    for i in range(n_chunks):
+        file = _chunk_path(path, i)
+        arrays, reason = _read_chunk(
+            file, outputs, _chunk_len(i, chunk_size, n_cases), meta["identity_sha256"], i
+        )
+        if arrays is None:
+            if reason is not None:
+                warnings.warn(
+                    f"sweep store chunk {str(file)!r} is unusable ({reason})",
+                    RuntimeWarning,
+                    stacklevel=3,
+                )
+            bad.append((i, reason or "missing"))
+            continue
+        lo = i * chunk_size
+        for k, a in arrays.items():
+            results[k][lo : lo + a.shape[0]] = a
+    return results, bad
 
 
 def _remove_stale_temporaries(path: Path) -> None:
