@@ -474,6 +474,9 @@ def test_clothoid_curve_matches_the_checked_curve_builder(curve):
     bare = ge.CompoundAlignment.clothoid_curve(60.0, 24.0, 0.0)
     np.testing.assert_allclose(bare.lengths, [24.0, 24.0])
     np.testing.assert_allclose(bare.total_angle(), 24.0 / 60.0, rtol=1e-14)
+    # a negative arc_cant (outer side lowered, which curve() refuses) is signed like a turn
+    adverse = ge.CompoundAlignment.clothoid_curve(60.0, 24.0, 40.0, arc_cant=-0.03, turn="right")
+    np.testing.assert_allclose(adverse.cant(np.array([12.0, 44.0])), [0.015, 0.03], rtol=1e-14)
     # a right turn mirrors curvature, cant (signed) and y
     right = ge.CompoundAlignment.kimm_curve(60.0, turn="right")
     left = ge.CompoundAlignment.kimm_curve(60.0)

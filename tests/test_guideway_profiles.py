@@ -242,6 +242,34 @@ def test_hermite_accuracy_on_a_smooth_profile():
     np.testing.assert_allclose(prof.value(x, "alignment"), np.cos(omega * x), atol=2e-5)
 
 
+def test_shared_hermite_numerics_match_numpy_and_scipy():
+    """maglev_jax._interp (shared with the magnet force tables) against independent references:
+    the tangents are numpy's second-order gradient (central inside, one-sided at the ends), the
+    lookup is scipy's cubic Hermite spline through the samples with those slopes."""
+    from scipy.interpolate import CubicHermiteSpline
+
+    from maglev_jax import _interp
+
+    x0, dx, n = -1.5, 0.25, 23
+    y = np.random.default_rng(3).standard_normal(n)
+    d = _interp.hermite_tangents(jnp.asarray(y))
+    np.testing.assert_allclose(d, np.gradient(y, edge_order=2), rtol=1e-14, atol=1e-14)
+    xg = x0 + dx * np.arange(n)
+    spline = CubicHermiteSpline(xg, y, np.asarray(d) / dx)
+    x = np.linspace(xg[0], xg[-1], 301)
+    value, slope = _interp.hermite_lookup(jnp.asarray(y), d, x0, dx, jnp.asarray(x))
+    np.testing.assert_allclose(value, spline(x), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(slope, spline(x, 1), rtol=0, atol=1e-11)
+    # outside the grid the lookup holds the end values (documented: clipped)
+    ends, _ = _interp.hermite_lookup(jnp.asarray(y), d, x0, dx, jnp.asarray([x0 - 1, xg[-1] + 1]))
+    np.testing.assert_allclose(ends, [y[0], y[-1]], rtol=0, atol=1e-15)
+    # two samples: linear interpolation
+    np.testing.assert_allclose(_interp.hermite_tangents(jnp.asarray([1.0, 3.0])), [2.0, 2.0])
+    # guideway.profiles keeps the names, as the same functions
+    assert pr.hermite_lookup is _interp.hermite_lookup
+    assert pr.hermite_tangents is _interp.hermite_tangents
+
+
 def test_gradient_wrt_samples():
     prof = _sine_profile(0.7, dx=0.5, length=20.0)
     x = jnp.array([1.3, 7.77, 19.9])

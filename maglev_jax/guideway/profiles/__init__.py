@@ -46,7 +46,10 @@ documented there).
 
 from maglev_jax._interp import hermite_lookup, hermite_tangents
 
+# _sample (redundant alias): the unchecked sampling kernel, which tests/test_runtime_errors.py
+# compares Profile.sample against.
 from .profile import Profile, Traverse
+from .profile import _sample as _sample
 from .synthesis import random_walk_modules, synthesize
 
 __all__ = [
