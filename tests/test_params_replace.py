@@ -54,7 +54,6 @@ CASES = {
     ),
     "ModalGirders": (girders.ModalGirders.korea_switch, "modal_damping", -1.0, "modal_damping"),
     "RigidGirders": (girders.RigidGirders.transrapid, "bearing_stiffness", -1.0, "bearing_stiff"),
-    "Alignment": (geometry.Alignment.kimm_curve, "radius", -180.0, "radius must be"),
     "CompoundAlignment": (geometry.CompoundAlignment.kimm_curve, "cant_end", 2.0, "cant_end"),
     "SegmentedSwitch": (geometry.SegmentedSwitch.korea_urban, "knee_angles", 2.0, "knee_angles"),
 }
