@@ -13,8 +13,9 @@ import numpy as np
 import pytest
 import scipy.signal
 
-from maglev_jax import lti
+from maglev_jax import drives, lti
 from maglev_jax.control import ems as ce
+from maglev_jax.guideway.profiles import Profile
 from maglev_jax.magnets import ems as me
 from maglev_jax.simulate import simulate
 
@@ -150,25 +151,83 @@ def test_closed_loop_equals_python_control_feedback_interconnection():
     )
 
 
+class RailForce(eqx.Module):
+    """The constant rail [m] and force [N] as the fields lti.linearize differentiates."""
+
+    rail: jax.Array
+    force: jax.Array
+
+
+def _constant_rail_args(u: RailForce) -> drives.Args:
+    return drives.Args(ce.SingleMagnet(MAG, CTRL, MASS, force=u.force), drives.Standing(), u.rail)
+
+
+def _vf_rail_force(t, y, u):
+    return ce.vector_field(t, y, _constant_rail_args(u))
+
+
+def _out_rail_force(t, y, u):
+    return ce.outputs(t, y, _constant_rail_args(u))
+
+
+def _rel_err(got, ref):
+    got, ref = np.asarray(got), np.asarray(ref)
+    return float(np.max(np.abs(got - ref) / np.maximum(np.abs(ref), 1.0)))
+
+
 def test_nonlinear_vector_field_linearises_to_the_single_magnet_loop():
-    args = ce.SingleMagnetArgs(MAG, CTRL, MASS)
-    y0 = ce.initial_state(args)
-    np.testing.assert_allclose(np.asarray(ce.vector_field(0.0, y0, args)), 0.0, atol=1e-9)
-    out0 = ce.outputs(0.0, y0, args)
+    params = ce.SingleMagnet(MAG, CTRL, MASS)
+    y0 = ce.initial_state(params)
+    u0 = RailForce(jnp.asarray(0.0), jnp.asarray(0.0))
+    np.testing.assert_allclose(np.asarray(_vf_rail_force(0.0, y0, u0)), 0.0, atol=1e-9)
+    out0 = _out_rail_force(0.0, y0, u0)
     assert float(out0["gap"]) == pytest.approx(0.008)
     assert float(out0["current"]) == pytest.approx(float(ce.equilibrium_current(MAG, MASS)))
+    assert float(out0["gap_rate"]) == 0.0
     lin = eqx.filter_jit(
-        lambda y0, args: lti.linearize(
-            ce.vector_field, y0, args, inputs=("rail", "force"), outputs=ce.outputs,
-            states=ce.PLANT_STATES + ce.STATES_CTRL,
+        lambda y0, u0: lti.linearize(
+            _vf_rail_force, y0, u0, inputs=("rail", "force"), outputs=_out_rail_force,
+            states=ce.STATES,
         )
-    )(y0, args)  # fmt: skip
+    )(y0, u0)  # fmt: skip
     _, cl = _loop()
-    assert lin.outputs == cl.outputs and lin.inputs == cl.inputs
+    assert lin.inputs == cl.inputs and lin.states == cl.states
+    lin = lin.select(outputs=cl.outputs)
     for name in ("A", "B", "C", "D"):
-        got, ref = np.asarray(getattr(lin, name)), np.asarray(getattr(cl, name))
-        scale = np.maximum(np.abs(ref), 1.0)
-        np.testing.assert_array_less(np.abs(got - ref) / scale, 1e-9, err_msg=name)
+        err = _rel_err(getattr(lin, name), getattr(cl, name))
+        print(f"{name}: max |jacfwd - loop| / max(|loop|, 1) = {err:.1e}")
+        assert err < (1e-10 if name in ("A", "B") else 1e-9), name
+    # the block on its own, linearised by hand, gives the same A: the model is the block
+    block = params.block
+
+    def by_block(y):
+        gap = MAG.z0 - y[0]
+        acc = (block.force(y[2:], gap) - MASS * ce.STANDARD_GRAVITY) / MASS
+        return jnp.concatenate([jnp.stack([y[1], acc]), block.rhs(y[2:], gap, acc)])
+
+    assert _rel_err(jax.jacfwd(by_block)(y0), cl.A) < 1e-10
+
+
+def test_equilibrium_under_a_constant_force_is_exact_and_matches_the_static_stiffness():
+    f = 1.0e3  # [N] up: the magnet carries less, the gap closes
+    params = ce.SingleMagnet(MAG, CTRL, MASS, force=f)
+    y0 = ce.initial_state(params, drives.Standing(), 2e-4)  # on a rail raised by 0.2 mm
+    args = drives.Args(params, drives.Standing(), 2e-4)
+    dy = np.asarray(ce.vector_field(0.0, y0, args))
+    _, cl = _loop()
+    scale = np.abs(np.asarray(cl.A)) @ np.maximum(np.abs(np.asarray(y0)), 1e-3)
+    assert np.all(np.abs(dy) <= 1e-12 * scale + 1e-12)
+    out = ce.outputs(0.0, y0, args)
+    d_gap = float(out["gap"]) - float(MAG.z0)
+    k_s = float(ce.static_stiffness(MAG, CTRL, MASS))
+    print(f"gap change under {f:.0f} N: {d_gap * 1e6:.3f} um (linear: {-f / k_s * 1e6:.3f})")
+    # first order in f/(m g_n) = 6.4 %: the linear estimate is off by the second order
+    assert d_gap == pytest.approx(-f / k_s, rel=0.01)
+    assert float(out["magnet_acc"]) == pytest.approx(0.0, abs=1e-12)
+    # the force the block reports carries the weight less f
+    assert float(params.block.force(y0[2:], out["gap"])) == pytest.approx(
+        MASS * ce.STANDARD_GRAVITY - f, rel=1e-12
+    )
 
 
 def test_rail_step_gap_returns_to_target_and_matches_scipy():
@@ -200,8 +259,9 @@ def test_rail_step_gap_returns_to_target_and_matches_scipy():
 
 
 def test_nonlinear_simulation_of_a_small_rail_step_matches_the_linear_loop():
-    args = ce.SingleMagnetArgs(MAG, CTRL, MASS, rail=1e-4)
-    y0 = ce.initial_state(args)  # equilibrium for rail = 0: the rail steps by 0.1 mm at t = 0
+    params = ce.SingleMagnet(MAG, CTRL, MASS)
+    args = drives.Args(params, drives.Standing(), 1e-4)
+    y0 = ce.initial_state(params)  # equilibrium for rail = 0: the rail steps by 0.1 mm at t = 0
     ts = jnp.linspace(0.0, 0.6, 61)
     traj = simulate(
         ce.vector_field, y0, 0.6, args=args, saveat=ts,
@@ -218,6 +278,105 @@ def test_nonlinear_simulation_of_a_small_rail_step_matches_the_linear_loop():
     np.testing.assert_allclose(gap_nl, gap_lin, atol=0.01e-4)
     assert gap_lin.min() < -0.1e-4  # the slow observer mode's undershoot (−18 %) is resolved
     assert abs(gap_nl[-1]) < 0.2e-4
+
+
+# a sinusoidal guideway r(s) = a sin(2π s/λ) passed at constant speed: 10 Hz
+WAVE_AMP, WAVE_LENGTH, WAVE_SPEED, WAVE_DX = 1e-4, 2.0, 20.0, 0.01  # [m], [m], [m/s], [m]
+WAVE_T1, WAVE_N_SAVE = 4.0, 801  # [s]: the slowest closed-loop pole is -0.65 1/s
+
+
+def _wave_profile():
+    # from 0.2 m before the start to 0.2 m past the end: the run stays off the end intervals,
+    # whose one-sided node slopes are four times less accurate
+    s = -0.2 + np.arange(int(round(WAVE_SPEED * WAVE_T1 / WAVE_DX)) + 41) * WAVE_DX
+    return Profile(WAVE_AMP * np.sin(2 * np.pi * s / WAVE_LENGTH), x0=-0.2, dx=WAVE_DX)
+
+
+def _wave_rail(t):
+    """The same rail in closed form: t -> (r, ṙ) [m, m/s]."""
+    k = 2 * np.pi / WAVE_LENGTH
+    return (WAVE_AMP * jnp.sin(k * WAVE_SPEED * t),
+            WAVE_AMP * k * WAVE_SPEED * jnp.cos(k * WAVE_SPEED * t))  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def wave_runs():
+    params, drive = ce.SingleMagnet(MAG, CTRL, MASS), drives.ConstantSpeed(WAVE_SPEED)
+    opts = dict(t1=WAVE_T1, n_save=WAVE_N_SAVE, rtol=1e-7, atol=1e-10, dt0=1e-5, max_steps=100_000)
+    profile_run = eqx.filter_jit(lambda p, d, e: ce.run(p, d, e, **opts))
+    by_profile = profile_run(params, drive, _wave_profile())
+    by_callable = ce.run(params, drive, _wave_rail, **opts)
+    return by_profile, by_callable
+
+
+def test_moving_guideway_profile_equals_the_equivalent_callable(wave_runs):
+    by_profile, by_callable = wave_runs
+    assert bool(by_profile.ok) and bool(by_callable.ok)
+    wavenumber = 2 * np.pi / WAVE_LENGTH
+    slope_err = (wavenumber * WAVE_DX) ** 2 / 6  # relative, of the Hermite slope: 1.6e-4
+    for name in ("gap", "current", "voltage", "magnet_acc"):
+        a, b = np.asarray(by_profile.outputs[name]), np.asarray(by_callable.outputs[name])
+        if name == "gap":
+            a, b = a - float(MAG.z0), b - float(MAG.z0)
+        # the loop sees the rail's value, whose Hermite error is (Ω dx)³/60 = 5e-7 of it; the
+        # voltage (7e-6 found) has the acceleration feedback's share of the solver's error
+        err = np.max(np.abs(a - b)) / np.max(np.abs(b))
+        print(f"{name}: profile vs callable, max difference / max = {err:.1e}")
+        assert err < (1e-6 if name == "gap" else 3e-5), name
+    # the gap rate carries the slope's error, relative to the rail rate's amplitude a Ω v
+    a, b = (np.asarray(r.outputs["gap_rate"]) for r in (by_profile, by_callable))
+    err = np.max(np.abs(a - b)) / (WAVE_AMP * wavenumber * WAVE_SPEED)
+    print(f"gap_rate: profile vs callable, max difference / (a Ω v) = {err:.1e} "
+          f"(Hermite slope error {slope_err:.1e})")  # fmt: skip
+    assert slope_err / 3 < err < 1.1 * slope_err
+
+
+def test_gap_amplitude_over_a_sinusoidal_guideway_matches_the_closed_loop_freqresp(wave_runs):
+    _, by_callable = wave_runs
+    t = np.asarray(by_callable.ts)
+    gap = np.asarray(by_callable.outputs["gap"]) - float(MAG.z0)
+    omega = 2 * np.pi * WAVE_SPEED / WAVE_LENGTH
+    # least-squares fundamental over the last 2 s (20 periods); the transient of the start is
+    # small (the slow modes are barely excited): 6e-7 of the amplitude found
+    keep = t >= WAVE_T1 - 2.0
+    basis = np.stack([np.sin(omega * t[keep]), np.cos(omega * t[keep]), np.ones(keep.sum())], 1)
+    coef, *_ = np.linalg.lstsq(basis, gap[keep], rcond=None)
+    amp = np.hypot(coef[0], coef[1]) / WAVE_AMP
+    _, cl = _loop()
+    H = complex(np.asarray(lti.freqresp(cl, jnp.asarray([omega])))[0, 0, 0])
+    print(f"|gap/rail| at {omega / 2 / np.pi:.1f} Hz: simulated {amp:.5f}, freqresp {abs(H):.5f}")
+    assert amp == pytest.approx(abs(H), rel=0.01)
+    # the phase too (sin basis: the rail is a sin(ω t))
+    assert np.angle(coef[0] + 1j * coef[1]) == pytest.approx(np.angle(H), abs=0.01)
+
+
+def test_user_quarter_vehicle_built_from_the_block_holds_its_equilibrium():
+    # a car body (m_c) on a spring-damper (k, c) over the magnet (m_m), on a constant rail: the
+    # host owns (z_c, ż_c, x, ẋ), the block (ψ, ξ), and the magnet carries (m_c + m_m) g_n
+    m_c, m_m, k, c = 1400.0, 200.0, 1.2e5, 6.0e3  # [kg], [kg], [N/m], [N s/m]
+    block = ce.EMSBlock(MAG, CTRL, m_c + m_m)
+    g_n = ce.STANDARD_GRAVITY
+
+    def quarter_vehicle(t, y, rail):
+        z_c, v_c, x, v_m, yb = y[0], y[1], y[2], y[3], y[4:]
+        gap = MAG.z0 + rail - x
+        f_susp = m_c * g_n - k * (z_c - x) - c * (v_c - v_m)  # up on the body, preloaded
+        acc_m = (block.force(yb, gap) - m_m * g_n - f_susp) / m_m
+        acc_c = f_susp / m_c - g_n
+        return jnp.concatenate([jnp.stack([v_c, acc_c, v_m, acc_m]),
+                                block.rhs(yb, gap, acc_m)])  # fmt: skip
+
+    gap0, yb0 = block.equilibrium()
+    assert float(gap0) == float(MAG.z0)
+    y0 = jnp.concatenate([jnp.zeros(4), yb0])
+    assert np.max(np.abs(np.asarray(quarter_vehicle(0.0, y0, 0.0)))) < 1e-9
+    # and it is a stable rest point, which follows a rail step of 1 mm in body and magnet
+    A = np.asarray(jax.jacfwd(quarter_vehicle, argnums=1)(0.0, y0, 0.0))
+    b = np.asarray(jax.jacfwd(quarter_vehicle, argnums=2)(0.0, y0, 0.0))
+    assert np.max(np.linalg.eigvals(A).real) < -0.1
+    x_dc = -np.linalg.solve(A, b) * 1e-3
+    np.testing.assert_allclose(x_dc[[0, 2]], 1e-3, rtol=1e-9)  # no integral action needed
+    np.testing.assert_allclose(x_dc[4:], 0.0, atol=1e-9)
 
 
 def test_static_stability_threshold_of_the_unreadable_gains():
@@ -256,9 +415,25 @@ def test_bad_inputs_raise_naming_the_argument():
     with pytest.raises(ValueError, match="mass"):
         ce.single_magnet_loop(MAG, CTRL, 0.0)
     with pytest.raises(ValueError, match="mass"):
-        ce.SingleMagnetArgs(MAG, CTRL, -1.0)
-    with pytest.raises(ValueError, match="rail"):
-        ce.SingleMagnetArgs(MAG, CTRL, MASS, rail=float("nan"))
+        ce.SingleMagnet(MAG, CTRL, -1.0)
+    with pytest.raises(ValueError, match="mass"):
+        ce.EMSBlock(MAG, CTRL, 0.0)
+    with pytest.raises(ValueError, match="force"):
+        ce.SingleMagnet(MAG, CTRL, MASS, force=float("nan"))
+    params = ce.SingleMagnet(MAG, CTRL, MASS)
+    y0 = ce.initial_state(params)
+    with pytest.raises(ValueError, match="excitation"):
+        ce.vector_field(0.0, y0, drives.Args(params, drives.Standing(), float("nan")))
+    with pytest.raises(ValueError, match="excitation.*scalar"):
+        ce.initial_state(params, drives.Standing(), np.zeros(3))
+    with pytest.raises(TypeError, match="excitation"):
+        ce.vector_field(0.0, y0, drives.Args(params, drives.Standing(), "rail"))
+    with pytest.raises(TypeError, match="args.params"):
+        ce.vector_field(0.0, y0, drives.Args(params.block, drives.Standing(), None))
+    with pytest.raises(TypeError, match="args.drive"):
+        ce.vector_field(0.0, y0, drives.Args(params, None, None))
+    with pytest.raises(ValueError, match="load"):
+        params.block.equilibrium(-1.0)
     for field, value in (("T1", 0.0), ("T4", -1e-4), ("V1", 0.0), ("K_g", -7.0),
                          ("K_zpp", float("nan")), ("volts_per_metre", 0.0),
                          ("time_unit", -0.1)):  # fmt: skip

@@ -42,14 +42,22 @@ CASES = {
     "HalbachParams": (halbach.HalbachParams.ga_urban_maglev, "f", 2.0, "f must"),
     "MagnetGeometry": (mt.MagnetGeometry.transrapid, "edge_width", 10.0, "main_pole_width"),
     "ControllerParams": (cems.ControllerParams.korea_urban, "T1", 0.0, "T1 must be"),
-    "SingleMagnetArgs": (
-        lambda: cems.SingleMagnetArgs(
+    "SingleMagnet": (
+        lambda: cems.SingleMagnet(
             magnet=mems.EMSMagnetParams.korea_urban(),
             ctrl=cems.ControllerParams.korea_urban(),
             mass=1000.0,
         ),
         "mass",
         -1.0,
+        "mass must be",
+    ),
+    "EMSBlock": (
+        lambda: cems.EMSBlock(
+            mems.EMSMagnetParams.korea_urban(), cems.ControllerParams.korea_urban(), 1000.0
+        ),
+        "mass",
+        0.0,
         "mass must be",
     ),
     "ModalGirders": (girders.ModalGirders.korea_switch, "modal_damping", -1.0, "modal_damping"),

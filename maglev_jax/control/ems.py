@@ -90,19 +90,26 @@ PAPERS.md's "four magnet pairs per bogie side" 128 (3.5): pass ``magnets_per_bog
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import equinox as eqx
 import jax
 import jax.numpy as jnp
+import numpy as np
 
-from .. import lti
+from .. import drives, lti
 from .._checks import as_float, check_finite, check_positive
 from .._params import ParamModule
+from ..constants import STANDARD_GRAVITY
+from ..guideway.profiles import Profile
 from ..magnets import ems as magnet_ems
 from ..magnets.ems import EMSMagnetParams
+from ..simulate import simulate
 
 __all__ = [
     "ControllerParams",
-    "SingleMagnetArgs",
+    "EMSBlock",
+    "SingleMagnet",
     "observer",
     "controller",
     "feedback_gains",
@@ -111,20 +118,21 @@ __all__ = [
     "static_stiffness",
     "equilibrium_current",
     "magnet_mass_share",
+    "rail",
     "vector_field",
     "outputs",
     "initial_state",
+    "run",
     "VEHICLE_MASSES",
     "STANDARD_GRAVITY",
     "PLANT_STATES",
     "STATES_CTRL",
+    "BLOCK_STATES",
+    "STATES",
     "OBSERVER_OUTPUTS",
     "LOOP_INPUTS",
     "LOOP_OUTPUTS",
 ]
-
-#: Standard gravity g_n [m/s²].
-STANDARD_GRAVITY = 9.80665
 
 #: Table 2 masses [kg] of the Korean urban maglev (EMS switch paper).
 VEHICLE_MASSES = {
@@ -139,6 +147,10 @@ VEHICLE_MASSES = {
 
 PLANT_STATES = ("magnet_disp", "magnet_vel", "flux_linkage")
 STATES_CTRL = ("acc_lowpass", "abs_disp_est", "abs_vel_est", "gap_est", "gap_rate_est")
+#: The states an :class:`EMSBlock` owns: the flux linkage ψ [Wb] and the controller's.
+BLOCK_STATES = ("flux_linkage",) + STATES_CTRL
+#: The states of the single-magnet model (:func:`vector_field`).
+STATES = PLANT_STATES + STATES_CTRL
 CTRL_INPUTS = ("gap", "magnet_acc")
 OBSERVER_OUTPUTS = ("magnet_acc_est", "abs_vel_est", "abs_disp_est", "gap_rate_est", "gap_est")
 LOOP_INPUTS = ("rail", "force")
@@ -404,16 +416,134 @@ def static_stiffness(magnet: EMSMagnetParams, ctrl: ControllerParams, mass) -> j
 
 
 # --------------------------------------------------------------------------------------------
-# One magnet: nonlinear model (diffrax)
+# One magnet and its controller as a block of a larger model
 # --------------------------------------------------------------------------------------------
 
 
-class SingleMagnetArgs(ParamModule):
-    r"""Arguments of :func:`vector_field`: the magnet, the controller, the carried ``mass`` [kg]
-    and the (constant) excitation: rail displacement ``rail`` [m] (up) and upward external
-    force ``force`` [N]. ``rail`` and ``force`` are scalar fields, so ``lti.linearize(...,
-    inputs=("rail", "force"))`` gives the B and D columns. Source: EMS switch paper eqs. 3–9,
-    14–16 and Table 4 (PAPERS.md §5; module docstring)."""
+class EMSBlock(ParamModule):
+    r"""One electromagnet under the gap controller, as a block that a host model composes: the
+    block owns the coil's flux linkage ψ [Wb] and the five controller states ξ (``BLOCK_STATES``),
+    the host owns the mechanics.
+
+    The host computes, from its own states and its excitation, the gap g [m] = z0 + r − x (x [m]
+    the magnet's absolute displacement up, r [m] the rail's) and the magnet's absolute
+    acceleration ẍ [m/s²] (up; the accelerometer's signal), and calls
+
+    - :meth:`force` ``(y_block, gap) -> F`` [N], the attraction on the magnet (upwards), to add
+      to its force balance; F depends on ψ and g only, not on ẍ, so the host evaluates it first,
+      solves its force balance for ẍ, then calls
+    - :meth:`rhs` ``(y_block, gap, magnet_acc) -> dy_block`` for the block's derivatives;
+    - :meth:`equilibrium` for its rest state, :meth:`current` and :meth:`voltage` for outputs.
+
+    Equations (module docstring; EMS switch paper eqs. 3, 7, 14–16, Table 4; PAPERS.md §5):
+
+    .. math::
+
+        i = ψ g / c,\quad F = ψ^2/(2c) = (c/2)(i/g)^2,\quad
+        \dot ψ = R i_{eq} + Δv - R i,\quad
+        \dot ξ = A_k ξ + B_k (g - z_0, \ddot x),\quad Δv = C_k ξ + D_k (g - z_0, \ddot x)
+
+    with c = μ0N²A/2 [H·m] (:attr:`EMSMagnetParams.coil_constant`), (A_k, B_k, C_k, D_k) the
+    :func:`controller` and the bias voltage R i_eq [V] of the equilibrium current
+    i_eq = :func:`equilibrium_current` ``(magnet, mass)`` [A]: the current that carries
+    ``mass`` × g_n at the target gap z0. The gap rate is not an input: in flux form the rail
+    enters as a displacement only (module docstring).
+
+    ``mass`` [kg] is the mass whose weight the magnet carries at rest (a quarter-vehicle: car
+    body plus magnet; the single magnet of :class:`SingleMagnet`: its share of the vehicle). It
+    sets only the bias voltage and the rest flux; the host's own force balance decides the
+    motion.
+    """
+
+    magnet: EMSMagnetParams
+    """Nested structure: the electromagnet (:class:`EMSMagnetParams`; units on its fields)."""
+    ctrl: ControllerParams
+    """Nested structure: the gap controller (:class:`ControllerParams`; units on its fields)."""
+    mass: jax.Array = eqx.field(converter=as_float)
+    """Mass whose weight the magnet carries at rest [kg], > 0 (e.g. :func:`magnet_mass_share`)."""
+
+    def __check_init__(self):
+        check_positive("mass", self.mass, unit="kg")
+
+    def current(self, y_block, gap) -> jax.Array:
+        """Coil current i = ψ g / c [A] from the block state ``y_block`` (``BLOCK_STATES``) and
+        the gap ``gap`` [m] (eq. 6 in flux form, ψ = L(g) i, L = c/g)."""
+        return y_block[0] * gap / self.magnet.coil_constant
+
+    def force(self, y_block, gap) -> jax.Array:
+        """Attraction F = (c/2)(i/g)² = ψ²/(2c) [N] on the magnet, upwards, at the gap ``gap``
+        [m] (EMS switch paper eq. 3; :func:`maglev_jax.magnets.ems.force`)."""
+        return magnet_ems.force(self.magnet, self.current(y_block, gap), gap)
+
+    def _measured(self, gap, magnet_acc) -> jax.Array:
+        return jnp.stack([gap - self.magnet.z0, magnet_acc])
+
+    def voltage(self, y_block, gap, magnet_acc) -> jax.Array:
+        r"""Coil voltage v = R i_eq + Δv [V], Δv = C_k ξ + D_k (g − z0, ẍ) the :func:`controller`
+        fed by the gap ``gap`` [m] and the magnet's acceleration ``magnet_acc`` [m/s², up]."""
+        k = controller(self.ctrl)
+        dv = (k.C @ y_block[1:] + k.D @ self._measured(gap, magnet_acc))[0]
+        return self.magnet.R * equilibrium_current(self.magnet, self.mass) + dv
+
+    def rhs(self, y_block, gap, magnet_acc) -> jax.Array:
+        r"""The block's derivatives (6,) = (ψ̇ [V = Wb/s], ξ̇): ψ̇ = v − R i (eq. 7 in flux form),
+        ξ̇ = A_k ξ + B_k (g − z0, ẍ) (the observer, eq. 16 as read in the module docstring), for
+        the gap ``gap`` [m] and the magnet's acceleration ``magnet_acc`` [m/s², up]."""
+        k = controller(self.ctrl)
+        u = self._measured(gap, magnet_acc)
+        dv = (k.C @ y_block[1:] + k.D @ u)[0]
+        voltage = self.magnet.R * equilibrium_current(self.magnet, self.mass) + dv
+        dxi = k.A @ y_block[1:] + k.B @ u
+        dpsi = voltage - self.magnet.R * self.current(y_block, gap)
+        return jnp.concatenate([dpsi[None], dxi])
+
+    def equilibrium(self, load=None) -> tuple[jax.Array, jax.Array]:
+        r"""The rest state of the block carrying the constant upward ``load`` [N] (default
+        ``mass`` × g_n) with ẍ = 0: returns ``(gap [m], y_block (6,))``.
+
+        With ẍ = 0 the controller settles at ξ = −A_k⁻¹ B_k (Δg, 0) and gives
+        Δv = K_dc Δg, K_dc = (D_k − C_k A_k⁻¹ B_k)[0, 0] [V/m]; the force balance F = load fixes
+        ψ = √(2 c load), and ψ̇ = 0, R ψ g/c = R i_eq + K_dc (g − z0), is linear in g:
+
+        .. math:: g = \frac{R i_{eq} - K_{dc} z_0}{R ψ / c - K_{dc}}
+
+        (for load = mass × g_n: g = z0, ψ = c i_eq/z0, ξ = 0 exactly). No integral action, so a
+        load other than the weight the bias was set for leaves a gap offset, to first order
+        −(load − mass g_n)/:func:`static_stiffness`. Needs load > 0 (the magnet only attracts)
+        and a statically stable loop (:func:`static_stiffness` > 0) for the result to be the
+        loop's rest point. Source: the steady state of :meth:`rhs` (EMS switch paper eqs. 3, 7,
+        16; module docstring).
+        """
+        mg = self.magnet
+        c = mg.coil_constant
+        i_eq = equilibrium_current(mg, self.mass)
+        weight = self.mass * STANDARD_GRAVITY
+        if load is None:
+            load = weight
+        check_positive("load", load, unit="N (the magnet only attracts)")
+        k = controller(self.ctrl)
+        gain = -jnp.linalg.solve(k.A, k.B[:, :1])  # ξ per unit Δg at rest
+        k_dc = k.D[0, 0] + (k.C @ gain)[0, 0]
+        # ψ = √(2 c load) written as the rest flux c i_eq/z0 times √(load/weight), and the gap
+        # as z0 + Δg with Δg ∝ (1 − that ratio): both exact (ξ = 0, g = z0) at load = weight
+        ratio = jnp.sqrt(as_float(load) / weight)
+        psi = c * i_eq * ratio / mg.z0
+        d_gap = mg.R * i_eq * (1 - ratio) / (mg.R * i_eq * ratio / mg.z0 - k_dc)
+        gap = mg.z0 + d_gap
+        xi = gain[:, 0] * d_gap
+        return gap, jnp.concatenate([psi[None], xi])
+
+
+# --------------------------------------------------------------------------------------------
+# One magnet: nonlinear time-domain model (diffrax), on the block
+# --------------------------------------------------------------------------------------------
+
+
+class SingleMagnet(ParamModule):
+    r"""Parameters of the single-magnet model (:func:`vector_field`): the magnet, the controller,
+    the carried ``mass`` [kg] and a constant upward external ``force`` [N] on the magnet. The
+    rail is the excitation: ``drives.Args(SingleMagnet(...), drive, rail)`` (:func:`vector_field`).
+    Source: EMS switch paper eqs. 3–9, 14–16 and Table 4 (PAPERS.md §5; module docstring)."""
 
     magnet: EMSMagnetParams
     """Nested structure: the electromagnet (:class:`EMSMagnetParams`; units on its fields)."""
@@ -421,67 +551,156 @@ class SingleMagnetArgs(ParamModule):
     """Nested structure: the gap controller (:class:`ControllerParams`; units on its fields)."""
     mass: jax.Array = eqx.field(converter=as_float)
     """Vehicle mass carried by the magnet [kg] (e.g. :func:`magnet_mass_share`)."""
-    rail: jax.Array = eqx.field(converter=as_float, default=0.0)
-    """Constant rail displacement r [m], positive up."""
     force: jax.Array = eqx.field(converter=as_float, default=0.0)
     """Constant external force f on the magnet [N], positive up."""
 
     def __check_init__(self):
         check_positive("mass", self.mass, unit="kg")
-        check_finite("rail", self.rail)
         check_finite("force", self.force)
 
-
-def _signals(y, a: SingleMagnetArgs):
-    mg, c = a.magnet, a.magnet.coil_constant
-    x, psi, xi = y[0], y[2], y[3:]
-    gap = mg.z0 + a.rail - x
-    current = psi * gap / c  # ψ = c i / g
-    acc = (magnet_ems.force(mg, current, gap) - a.mass * STANDARD_GRAVITY + a.force) / a.mass
-    k = controller(a.ctrl)
-    u = jnp.stack([gap - mg.z0, acc])
-    dv = (k.C @ xi + k.D @ u)[0]
-    voltage = mg.R * equilibrium_current(mg, a.mass) + dv
-    return gap, current, acc, voltage, u, k
+    @property
+    def block(self) -> EMSBlock:
+        """The magnet and its controller as an :class:`EMSBlock` carrying ``mass``."""
+        return EMSBlock(self.magnet, self.ctrl, self.mass)
 
 
-def vector_field(t, y, args: SingleMagnetArgs) -> jax.Array:
-    r"""Nonlinear dynamics of one magnet under the gap controller, for diffrax.
+_MODEL = "control.ems single magnet"
+_RAILS = (type(None), float, int, np.ndarray, jax.Array, Profile, Callable)
 
-    State y = (x [m], ẋ [m/s], ψ [Wb], the five controller states ``STATES_CTRL``):
+
+def _check(args) -> drives.Args:
+    args = drives.check_args(args, _MODEL, SingleMagnet, excitation=_RAILS)
+    rail = args.excitation
+    if isinstance(args.excitation, Profile) or not (
+        isinstance(rail, (float, int, np.ndarray, jax.Array))
+    ):
+        return args
+    if np.ndim(rail) != 0:
+        raise ValueError(
+            f"{_MODEL}: args.excitation, a constant rail displacement [m], must be a scalar; "
+            f"got shape {np.shape(rail)}"
+        )
+    check_finite("excitation (rail displacement)", rail)
+    return args
+
+
+def rail(t, args) -> tuple[jax.Array, jax.Array]:
+    r"""The rail displacement r [m] (up) and its rate ṙ [m/s] at time ``t`` [s] from
+    ``args.excitation``:
+
+    - ``None`` or a scalar r0: (0 or r0, 0), a rail that does not move;
+    - a callable ``t -> (r, ṙ)`` (e.g. a ``guideway.profiles.Traverse``): its value;
+    - a ``guideway.profiles.Profile`` h(s): the elevation under the magnet at
+      s = ``args.drive.position(t)``, r = h(s), ṙ = h'(s) v with v = ``args.drive.velocity(t)``
+      (the Hermite lookup of ``Profile.value``/``Profile.slope``; clipped past the profile's
+      ends when traced: size it for the run).
+    """
+    args = _check(args)
+    exc, dtype = args.excitation, jnp.result_type(float)
+    if exc is None:
+        zero = jnp.zeros((), dtype)
+        return zero, zero
+    if isinstance(exc, Profile):
+        s, v = args.drive.position(t), args.drive.velocity(t)
+        return exc.value(s), v * exc.slope(s)
+    if callable(exc):
+        r, r_rate = exc(t)
+        return jnp.asarray(r, dtype), jnp.asarray(r_rate, dtype)
+    r = jnp.asarray(exc, dtype)
+    return r, jnp.zeros_like(r)
+
+
+def _signals(t, y, args):
+    args = _check(args)
+    p: SingleMagnet = args.params
+    block = p.block
+    r, r_rate = rail(t, args)
+    gap = p.magnet.z0 + r - y[0]
+    acc = (block.force(y[2:], gap) - p.mass * STANDARD_GRAVITY + p.force) / p.mass
+    return block, gap, r_rate - y[1], acc
+
+
+def vector_field(t, y, args: drives.Args) -> jax.Array:
+    r"""Nonlinear dynamics of one magnet under the gap controller, for diffrax: the
+    :class:`EMSBlock` of ``args.params`` over a rail (``args = drives.Args(SingleMagnet(magnet,
+    ctrl, mass, force), drive, rail)``; the rail as in :func:`rail`: ``None`` or a constant
+    [m], a callable ``t -> (r, ṙ)``, or a ``guideway.profiles.Profile`` looked up at
+    ``drive.position(t)``).
+
+    State y = ``STATES`` = (x [m], ẋ [m/s], ψ [Wb], the five controller states ``STATES_CTRL``):
 
     .. math::
 
-        g = z_0 + r - x,\quad i = ψ g / c,\quad
-        m\ddot x = F(i, g) - m g_n + f,\quad
-        \dot ψ = R i_{eq} + Δv - R i,\quad
-        \dot ξ = A_k ξ + B_k (g - z_0, \ddot x),\quad Δv = C_k ξ + D_k (g - z_0, \ddot x)
+        g = z_0 + r(t) - x,\quad
+        m\ddot x = F(ψ, g) - m g_n + f,\quad
+        (\dot ψ, \dot ξ) = \text{EMSBlock.rhs}(ψ, ξ;\ g, \ddot x)
 
     (eq. 3 force, eq. 7 voltage equation in flux form, :func:`controller`). Equilibrium:
-    :func:`initial_state`. Its ``jax.jacfwd`` linearisation there is :func:`single_magnet_loop`'s
-    closed loop.
+    :func:`initial_state`.
+
+    Linearising. On a constant rail its ``jax.jacfwd`` linearisation at :func:`initial_state` is
+    :func:`single_magnet_loop`'s closed loop. ``lti.linearize`` takes its inputs from fields of
+    ``args``; put the rail and the force in one small Module and wrap the vector field::
+
+        class RailForce(eqx.Module):
+            rail: jax.Array
+            force: jax.Array
+
+        def f(t, y, u):
+            return vector_field(t, y, Args(SingleMagnet(magnet, ctrl, mass, force=u.force),
+                                           Standing(), u.rail))
+
+        lti.linearize(f, y0, RailForce(0.0, 0.0), inputs=("rail", "force"), outputs=...)
+
+    (with ``outputs`` wrapped the same way; tests/test_control_ems.py does this).
     """
-    del t
-    gap, current, acc, voltage, u, k = _signals(y, args)
-    dxi = k.A @ y[3:] + k.B @ u
-    dpsi = voltage - args.magnet.R * current
-    return jnp.concatenate([jnp.stack([y[1], acc, dpsi]), dxi])
+    block, gap, _, acc = _signals(t, y, args)
+    return jnp.concatenate([jnp.stack([y[1], acc]), block.rhs(y[2:], gap, acc)])
 
 
-def outputs(t, y, args: SingleMagnetArgs) -> dict[str, jax.Array]:
+def outputs(t, y, args: drives.Args) -> dict[str, jax.Array]:
     """Named outputs of :func:`vector_field`: absolute ``gap`` [m], ``magnet_acc`` [m/s²],
-    ``current`` [A], ``voltage`` [V] (the linear loop's outputs are their deviations). Source:
-    EMS switch paper eqs. 3 and 7 (PAPERS.md §5), as in :func:`vector_field`."""
-    del t
-    gap, current, acc, voltage, _, _ = _signals(y, args)
-    return {"gap": gap, "magnet_acc": acc, "current": current, "voltage": voltage}
+    ``current`` [A], ``voltage`` [V] (the linear loop's ``LOOP_OUTPUTS`` are their deviations)
+    and ``gap_rate`` [m/s] = ṙ − ẋ. Source: EMS switch paper eqs. 3 and 7 (PAPERS.md §5), as in
+    :func:`vector_field`."""
+    block, gap, gap_rate, acc = _signals(t, y, args)
+    yb = y[2:]
+    return {
+        "gap": gap,
+        "magnet_acc": acc,
+        "current": block.current(yb, gap),
+        "voltage": block.voltage(yb, gap, acc),
+        "gap_rate": gap_rate,
+    }
 
 
-def initial_state(args: SingleMagnetArgs) -> jax.Array:
-    """The equilibrium state (8,) at rail = 0, force = 0: x = 0 [m], ẋ = 0 [m/s],
-    ψ = L0 i_eq [Wb] (L0 = μ0N²A/(2 z0), EMS switch paper eqs. 8–9, PAPERS.md §5),
-    controller states at rest (zero)."""
-    mg = args.magnet
-    psi = mg.coil_constant * equilibrium_current(mg, args.mass) / mg.z0
-    return jnp.concatenate([jnp.stack([jnp.zeros_like(psi), jnp.zeros_like(psi), psi]),
-                            jnp.zeros(5, psi.dtype)])  # fmt: skip
+def initial_state(params: SingleMagnet, drive=None, excitation=None) -> jax.Array:
+    r"""The rest state (8,) = ``STATES`` over the rail held at its value at t = 0, r0 [m]
+    (:func:`rail`; ``drive`` defaults to ``drives.Standing()``): the magnet at rest (ẋ = 0)
+    carrying its weight less the external force, m g_n − f [N]
+    (:meth:`EMSBlock.equilibrium`), so x = r0 + z0 − g [m] and, for f = 0, the gap is z0,
+    ψ = L0 i_eq [Wb] (L0 = μ0N²A/(2 z0), EMS switch paper eqs. 8–9, PAPERS.md §5) and the
+    controller states are zero. A moving rail (ṙ(0) ≠ 0) starts from this state with a
+    transient."""
+    drive = drives.Standing() if drive is None else drive
+    args = _check(drives.Args(params, drive, excitation))
+    r0, _ = rail(0.0, args)
+    gap, yb = params.block.equilibrium(params.mass * STANDARD_GRAVITY - params.force)
+    x = r0 - (gap - params.magnet.z0)  # exactly r0 when the gap is z0
+    return jnp.concatenate([jnp.stack([x, jnp.zeros_like(x)]), yb])
+
+
+def run(params: SingleMagnet, drive, excitation=None, *, t1, n_save: int, **kwargs):
+    r"""Simulate the single magnet from :func:`initial_state` to ``t1`` [s] with ``n_save``
+    equally spaced saves of :func:`outputs`: :func:`maglev_jax.simulate.simulate` of
+    :func:`vector_field` with ``args = drives.Args(params, drive, excitation)``; the drive's
+    kinks are declared (``jump_ts``) unless given. ``kwargs`` go to ``simulate`` (``solver``,
+    ``rtol``, ``atol``, ``dt0``, ``max_steps``, ``throw``, ``adjoint``, ...). Returns the
+    ``Trajectory``."""
+    args = _check(drives.Args(params, drive, excitation))
+    if "jump_ts" not in kwargs and drive.jump_times:
+        kwargs["jump_ts"] = jnp.stack([jnp.asarray(tj) for tj in drive.jump_times])
+    return simulate(
+        vector_field, initial_state(params, drive, excitation), t1, args=args, n_save=n_save,
+        outputs=outputs, **kwargs,
+    )  # fmt: skip
