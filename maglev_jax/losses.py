@@ -32,7 +32,7 @@ from ._checks import check_positive
 from .guideway import spectra
 from .ride import iso2631
 
-__all__ = ["frequency_domain_rms", "time_domain_rms", "speed_average"]
+__all__ = ["frequency_domain_rms", "time_domain_rms", "guideway_inputs", "speed_average"]
 
 
 def frequency_domain_rms(
@@ -106,6 +106,44 @@ def frequency_domain_rms(
     return {o: rms[:, i] for i, o in enumerate(outputs)}
 
 
+def guideway_inputs(profile, speed, dt, n_steps: int) -> jax.Array:
+    r"""The default ``drive_inputs`` of :func:`time_domain_rms`: the guideway value r [m] and
+    rate ṙ [m/s] a vehicle sees at constant ``speed`` [m/s], sampled every ``dt`` [s]
+    (``profile.sample``: r = h(V t), ṙ = V h'(V t)), as ``(n_steps, 2)`` = (r, ṙ) for the
+    inputs ``("guideway", "guideway_rate")``."""
+    r, rdot = profile.sample(speed, dt, n_steps)
+    return jnp.stack([r, rdot], axis=1)
+
+
+def _seed_keys(keys) -> jax.Array:
+    """``keys`` as a batch of ``jax.random`` keys: typed keys and raw ``uint32`` keys (n, 2)
+    pass through unchanged; an integer array (n,) of seeds becomes ``jax.random.key(seed)``."""
+    if isinstance(keys, (bool, float, complex, str)) or keys is None:
+        raise TypeError(
+            f"keys must be a batch of jax.random keys or a 1-D array of integer seeds; got "
+            f"{type(keys).__name__}"
+        )
+    if not isinstance(keys, jax.Array):
+        keys = jnp.asarray(keys)
+    dtype = keys.dtype
+    if jax.dtypes.issubdtype(dtype, jax.dtypes.prng_key):
+        if keys.ndim != 1:
+            raise ValueError(f"keys must be a 1-D batch of keys (one per seed); got {keys.shape}")
+        return keys
+    if not jnp.issubdtype(dtype, jnp.integer) or jnp.issubdtype(dtype, jnp.bool_):
+        raise TypeError(
+            f"keys must be jax.random keys or integer seeds; got an array of dtype {dtype}"
+        )
+    if keys.ndim == 2 and keys.shape[1] == 2 and dtype == jnp.uint32:
+        return keys  # raw (legacy jax.random.PRNGKey) keys, one row per seed
+    if keys.ndim != 1:
+        raise ValueError(
+            f"keys: integer seeds must be a 1-D array (one per seed), raw keys uint32 shaped "
+            f"(n_seeds, 2); got shape {keys.shape}"
+        )
+    return jax.vmap(jax.random.key)(keys)
+
+
 def time_domain_rms(
     state_space: Callable,
     params,
@@ -118,25 +156,39 @@ def time_domain_rms(
     dt: float,
     t_end: float,
     t_settle: float,
-    inputs: tuple[str, str] = ("guideway", "guideway_rate"),
+    inputs: Sequence[str] = ("guideway", "guideway_rate"),
+    drive_inputs: Callable = guideway_inputs,
+    rate_inputs: Sequence[str] | None = None,
 ) -> dict:
     r"""RMS of each output per (speed, seed) from exact ``lti.lsim`` runs (module docstring).
 
     Arguments:
         state_space: ``state_space(params) -> lti.StateSpace`` (e.g. ``heave2dof.state_space``)
-            with the guideway value and rate inputs named by ``inputs``.
+            with (at least) the inputs named by ``inputs``.
         params: the model parameters (may be traced).
         speeds: 1-D speeds [m/s].
         profile: ``profile(key) -> guideway.profiles.Profile``, already pad-averaged if wanted
             and long enough for ``max(speeds)·t_end`` (built inside the batch, once per seed and
             shared by all speeds).
-        keys: a batch of ``jax.random`` keys, one per seed (e.g. ``jax.random.split``).
+        keys: one per seed: a batch of ``jax.random`` keys (e.g. ``jax.random.split``; typed
+            or raw ``uint32`` (n_seeds, 2)), or a 1-D integer array of seeds (as
+            :func:`maglev_jax.sweep.sweep` hands them out), each turned into
+            ``jax.random.key(seed)``.
         outputs, weightings: as for :func:`frequency_domain_rms`.
         dt, t_end, t_settle: time step, record length and discarded start [s].
+        inputs: the names of the ``state_space`` inputs driven, in the column order of
+            ``drive_inputs``' result (the other inputs are held at zero). Default: the guideway
+            value and rate.
+        drive_inputs: ``drive_inputs(profile, speed, dt, n_steps) -> (n_steps, len(inputs))``,
+            the input samples at ``t_k = k·dt`` [each input's unit] for one profile and speed
+            [m/s]. Default :func:`guideway_inputs`: ``(r, ṙ)`` from ``profile.sample``.
+        rate_inputs: the ``inputs`` that are rates, held at zero in the initial equilibrium
+            (below). Default: those whose name ends in ``"_rate"`` (the library's naming, e.g.
+            ``"guideway_rate"``).
 
-    Each run starts at the static equilibrium for the first guideway value
-    (x0 = −A⁻¹ B u0 with u0 = (r0, 0)), which removes most of the start-up transient; the RMS is
-    taken over t ≥ t_settle.
+    Each run starts at the static equilibrium for the first input sample with the rates set
+    to zero, x0 = −A⁻¹ B u0 (default layout: u0 = (r0, 0)), which removes most of the start-up
+    transient; the RMS is taken over t ≥ t_settle.
 
     Returns:
         ``{output: (n_speeds, n_seeds) RMS}`` in the output's unit ([m/s²] for accelerations,
@@ -144,19 +196,48 @@ def time_domain_rms(
         weightings as in RIDE.md.
     """
     weightings = dict(weightings or {})
+    unknown = set(weightings) - set(outputs)
+    if unknown:
+        raise ValueError(f"weightings names outputs {sorted(unknown)} not in outputs {outputs!r}")
     check_positive("dt", dt, unit="s")
     check_positive("t_end", t_end, unit="s")
     if not 0 <= t_settle < t_end:
         raise ValueError(f"t_settle must lie in [0, t_end = {t_end}) s; got {t_settle}")
+    if isinstance(inputs, str) or not all(isinstance(n, str) for n in inputs) or not inputs:
+        raise ValueError(f"inputs must be a non-empty tuple of input names; got {inputs!r}")
+    inputs = tuple(inputs)
+    if len(set(inputs)) != len(inputs):
+        raise ValueError(f"inputs must not repeat a name; got {inputs!r}")
+    if not callable(drive_inputs):
+        raise TypeError(
+            f"drive_inputs must be callable drive_inputs(profile, speed, dt, n_steps) -> "
+            f"(n_steps, {len(inputs)}); got {drive_inputs!r}"
+        )
+    if rate_inputs is None:
+        rate_inputs = tuple(n for n in inputs if n.endswith("_rate"))
+    elif isinstance(rate_inputs, str) or not set(rate_inputs) <= set(inputs):
+        raise ValueError(f"rate_inputs must be a tuple of names in inputs {inputs!r}; "
+                         f"got {rate_inputs!r}")  # fmt: skip
+    keys = _seed_keys(keys)
     n_steps = int(round(t_end / dt)) + 1
     i0 = int(round(t_settle / dt))
-    sys = state_space(params).select(outputs=tuple(outputs), inputs=inputs)
+    full = state_space(params)
+    missing = [n for n in inputs if n not in full.inputs]
+    if missing:
+        raise ValueError(f"inputs {missing!r} are not inputs of the system {full.inputs!r}")
+    sys = full.select(outputs=tuple(outputs), inputs=inputs)
+    at_rest = np.array([n not in rate_inputs for n in inputs])
     speeds = jnp.atleast_1d(jnp.asarray(speeds, dtype=jnp.result_type(float)))
 
     def one(profile, v):
-        r, rdot = profile.sample(v, dt, n_steps)
-        u = jnp.stack([r, rdot], axis=1)
-        x0 = -jnp.linalg.solve(sys.A, sys.B @ jnp.stack([r[0], jnp.zeros_like(r[0])]))
+        u = drive_inputs(profile, v, dt, n_steps)
+        if jnp.shape(u) != (n_steps, len(inputs)):
+            raise ValueError(
+                f"drive_inputs must return shape (n_steps, len(inputs)) = ({n_steps}, "
+                f"{len(inputs)}) for inputs {inputs!r}; got {jnp.shape(u)}"
+            )
+        u0 = jnp.where(at_rest, u[0], jnp.zeros_like(u[0]))
+        x0 = -jnp.linalg.solve(sys.A, sys.B @ u0)
         y = lti.lsim(sys, u, dt, x0)[i0:]
         out = []
         for i, o in enumerate(outputs):
