@@ -109,8 +109,8 @@ def frequency_domain_rms(
 def guideway_inputs(profile, speed, dt, n_steps: int) -> jax.Array:
     r"""The default ``drive_inputs`` of :func:`time_domain_rms`: the guideway value r [m] and
     rate ṙ [m/s] a vehicle sees at constant ``speed`` [m/s], sampled every ``dt`` [s]
-    (``profile.sample``: r = h(V t), ṙ = V h'(V t)), as ``(n_steps, 2)`` = (r, ṙ) for the
-    inputs ``("guideway", "guideway_rate")``."""
+    (``profile.sample``: r = h(V t), ṙ = V h'(V t), the moving-vehicle mapping of RIDE.md), as
+    ``(n_steps, 2)`` = (r, ṙ) for the inputs ``("guideway", "guideway_rate")``."""
     r, rdot = profile.sample(speed, dt, n_steps)
     return jnp.stack([r, rdot], axis=1)
 

@@ -695,8 +695,8 @@ def run(params: SingleMagnet, drive, excitation=None, *, t1, n_save: int, **kwar
     equally spaced saves of :func:`outputs`: :func:`maglev_jax.simulate.simulate` of
     :func:`vector_field` with ``args = drives.Args(params, drive, excitation)``; the drive's
     kinks are declared (``jump_ts``) unless given. ``kwargs`` go to ``simulate`` (``solver``,
-    ``rtol``, ``atol``, ``dt0``, ``max_steps``, ``throw``, ``adjoint``, ...). Returns the
-    ``Trajectory``."""
+    ``rtol``, ``atol``, ``dt0``, ``max_steps``, ``throw``, ``adjoint``, ...; diffrax's Tsit5 by
+    default). Returns the ``Trajectory``."""
     args = _check(drives.Args(params, drive, excitation))
     if "jump_ts" not in kwargs and drive.jump_times:
         kwargs["jump_ts"] = jnp.stack([jnp.asarray(tj) for tj in drive.jump_times])
