@@ -1,6 +1,6 @@
 """EMS gap controller and the single-magnet loop (EMS switch paper §2.3, Table 4; PAPERS.md
 §5): observer transfer functions, open/closed-loop poles, margins, nonlinear linearisation,
-rail and force steps."""
+rail and force steps; the EMSBlock over a moving guideway and under a user's quarter-vehicle."""
 
 import math
 
@@ -348,6 +348,28 @@ def test_gap_amplitude_over_a_sinusoidal_guideway_matches_the_closed_loop_freqre
     assert amp == pytest.approx(abs(H), rel=0.01)
     # the phase too (sin basis: the rail is a sin(ω t))
     assert np.angle(coef[0] + 1j * coef[1]) == pytest.approx(np.angle(H), abs=0.01)
+
+
+def test_rail_lookup_of_each_excitation_kind():
+    params = ce.SingleMagnet(MAG, CTRL, MASS)
+    k = 2 * np.pi / WAVE_LENGTH
+    prof = _wave_profile()
+    drive = drives.TakeOff(accel=1.0, v_cruise=9.0, start=1.0)
+    for t, s, v in ((2.0, 3.0, 2.0), (12.0, 1.0 + 40.5 + 9.0 * 3.0, 9.0)):  # accelerating, cruise
+        r, r_rate = ce.rail(t, drives.Args(params, drive, prof))
+        assert float(r) == pytest.approx(WAVE_AMP * np.sin(k * s), abs=1e-6 * WAVE_AMP)
+        assert float(r_rate) == pytest.approx(v * WAVE_AMP * k * np.cos(k * s),
+                                              abs=2e-4 * v * WAVE_AMP * k)  # fmt: skip
+    r, r_rate = ce.rail(0.3, drives.Args(params, drives.Standing(), 3e-4))
+    assert (float(r), float(r_rate)) == (3e-4, 0.0)
+    r, r_rate = ce.rail(0.3, drives.Args(params, drives.Standing(), None))
+    assert (float(r), float(r_rate)) == (0.0, 0.0)
+    r, r_rate = ce.rail(0.01, drives.Args(params, drives.Standing(), _wave_rail))
+    assert (float(r), float(r_rate)) == tuple(float(a) for a in _wave_rail(0.01))
+    # a take-off over the profile runs, its kink (t = v_cruise/accel = 0.1 s) declared
+    traj = ce.run(params, drives.TakeOff(accel=10.0, v_cruise=1.0), prof, t1=0.2, n_save=5,
+                  rtol=1e-7, atol=1e-10, dt0=1e-5)  # fmt: skip
+    assert bool(traj.ok) and abs(float(traj.outputs["gap"][-1]) - float(MAG.z0)) < WAVE_AMP
 
 
 def test_user_quarter_vehicle_built_from_the_block_holds_its_equilibrium():

@@ -86,6 +86,18 @@ bogie, 32 in all** (1598 kg, 15.67 kN each): this is the only count consistent w
 i0 = 24 A being the operating current (F0/weight = 1.075). The paper's "eight electromagnets
 … (four pairs on each side)" per bogie would give 64 magnets of 864 kg (F0/weight = 1.99),
 PAPERS.md's "four magnet pairs per bogie side" 128 (3.5): pass ``magnets_per_bogie``.
+
+The magnet and its controller as a block; the single-magnet model
+------------------------------------------------------------------
+:class:`EMSBlock` (magnet, controller, carried mass) is the nonlinear magnet-plus-controller that
+a host model composes: it owns ψ and the five controller states (``BLOCK_STATES``); the host owns
+the mechanics, computes the gap g = z0 + r − x from its own magnet position and its rail, adds
+:meth:`EMSBlock.force` to its force balance and feeds the magnet's acceleration back to
+:meth:`EMSBlock.rhs`. The single magnet of this module is such a host, following the models'
+contract (:mod:`maglev_jax.drives`): ``args = drives.Args(SingleMagnet(magnet, ctrl, mass,
+force), drive, rail)`` with the rail ``None``/a constant [m], a callable ``t -> (r, ṙ)`` or a
+``guideway.profiles.Profile`` looked up at ``drive.position(t)``; :func:`vector_field`,
+:func:`outputs`, :func:`initial_state` (the exact rest state, force included) and :func:`run`.
 """
 
 from __future__ import annotations
