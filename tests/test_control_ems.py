@@ -456,6 +456,8 @@ def test_bad_inputs_raise_naming_the_argument():
         ce.vector_field(0.0, y0, drives.Args(params, None, None))
     with pytest.raises(ValueError, match="load"):
         params.block.equilibrium(-1.0)
+    with pytest.raises(ValueError, match="force must be < mass"):
+        ce.initial_state(params.replace(force=MASS * ce.STANDARD_GRAVITY))
     for field, value in (("T1", 0.0), ("T4", -1e-4), ("V1", 0.0), ("K_g", -7.0),
                          ("K_zpp", float("nan")), ("volts_per_metre", 0.0),
                          ("time_unit", -0.1)):  # fmt: skip

@@ -110,7 +110,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .. import drives, lti
-from .._checks import as_float, check_finite, check_positive
+from .._checks import as_float, check_finite, check_positive, is_concrete
 from .._params import ParamModule
 from ..constants import STANDARD_GRAVITY
 from ..guideway.profiles import Profile
@@ -697,7 +697,13 @@ def initial_state(params: SingleMagnet, drive=None, excitation=None) -> jax.Arra
     drive = drives.Standing() if drive is None else drive
     args = _check(drives.Args(params, drive, excitation))
     r0, _ = rail(0.0, args)
-    gap, yb = params.block.equilibrium(params.mass * STANDARD_GRAVITY - params.force)
+    weight = params.mass * STANDARD_GRAVITY
+    if is_concrete((weight, params.force)) and not float(params.force) < float(weight):
+        raise ValueError(
+            f"{_MODEL}: force must be < mass * g_n = {float(weight)!r} N for a rest state (the "
+            f"magnet only attracts); got {float(params.force)!r}"
+        )
+    gap, yb = params.block.equilibrium(weight - params.force)
     x = r0 - (gap - params.magnet.z0)  # exactly r0 when the gap is z0
     return jnp.concatenate([jnp.stack([x, jnp.zeros_like(x)]), yb])
 
