@@ -18,21 +18,18 @@ Writes ``ga_urban_maglev_ride.png`` and ``summary.json`` to ``--out``
 
 from __future__ import annotations
 
-import argparse
 import functools
-import json
 import time
-from pathlib import Path
 
 import jax
+import jax.numpy as jnp
+import numpy as np
 
-jax.config.update("jax_enable_x64", True)
+from maglev_jax import guideway, lti, plotting, ride, study
+from maglev_jax.models import heave2dof
+from maglev_jax.study import fmt, holds, near, ours_only, within
 
-import jax.numpy as jnp  # noqa: E402
-import numpy as np  # noqa: E402
-
-from maglev_jax import guideway, lti, plotting, ride  # noqa: E402
-from maglev_jax.models import heave2dof  # noqa: E402
+STUDY = study.Study("ga_urban_maglev_ride", paper="ga", kind="reproduction", order=1)
 
 SPEED = 20.0  # m/s (GA Fig. 2)
 SIGMA = 3e-3  # m, module-joint elevation error (GA: ±3 mm)
@@ -323,17 +320,11 @@ def plot(r, s, path):
     return plotting.save(fig, path)
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--out", type=Path, default=Path("results/ga_urban_maglev_ride"))
-    ap.add_argument("--smoke", action="store_true", help="coarser frequency grid (for tests)")
-    args = ap.parse_args(argv)
-    args.out.mkdir(parents=True, exist_ok=True)
-
+def run_study(args) -> dict:
+    """The study (``--smoke``: a coarser frequency grid): its summary."""
     r = run(n_freq=1500 if args.smoke else 6000)
     s = summarise(r)
     plot(r, s, args.out / "ga_urban_maglev_ride.png")
-    (args.out / "summary.json").write_text(json.dumps(s, indent=2))
 
     print(f"GA Urban Maglev ride quality at {SPEED:.0f} m/s (half-full unless stated)")
     print(
@@ -377,6 +368,79 @@ def main(argv=None):
     print(f"  full smoother than empty in every 1-80 Hz band: {s['full_smoother_than_empty']}")
     print(f"  wrote {args.out / 'ga_urban_maglev_ride.png'} and {args.out / 'summary.json'}")
     return s
+
+
+#: "an order of magnitude" (GA §3.4) read as a factor 10 within a factor 2
+ORDER_OF_MAGNITUDE = (5.0, 20.0)
+
+
+def headline(s: dict) -> list[study.Row]:
+    """The report's rows for GA Fig. 2 and §3.3–3.4 from the summary."""
+    half = s["wk_rms_m_s2"]["half"]["pad_averaged"]["random_walk"]
+    peaks = s["peak_hz"]
+    nopad = s["iso_1h_margin_without_pad_averaging"]
+    lo, hi = ORDER_OF_MAGNITUDE
+    rows = [
+        near("secondary resonance", "~0.9 Hz (§3.3; '~1 Hz' in §3.4)", 0.9, 0.1, peaks[0], "Hz"),
+        near("primary resonance", "~11 Hz (§3.3, §3.4)", 11.0, 1.0, peaks[1], "Hz"),
+        within(
+            "pad averaging: primary-band reduction",
+            "an order of magnitude",
+            s["pad_reduction_primary_band"],
+            lo,
+            hi,
+            "×",
+            basis="10× within a factor 2",
+        ),
+        holds(
+            "pad-averaged vehicle below the ISO 1 h reduced-comfort limit",
+            "well below",
+            f"margin {s['iso_1h_margin']:.3g}× (power law; random walk "
+            f"{s['iso_1h_margin_by_roughness']['random_walk']:.3g}×)",
+            s["iso_1h_margin"] > 1.0,
+            "margin > 1",
+        ),
+        holds(
+            "without pad averaging the peak is above the ISO 1 h limit",
+            "above (§3.4)",
+            f"{nopad['power_law']:.3g}× (power law), {nopad['random_walk']:.3g}× (random walk) "
+            "below",
+            min(nopad.values()) < 1.0,
+            "margin < 1 for either roughness model",
+        ),
+    ]
+    sep = s.get("roughness_model_ratio")
+    if sep is not None:
+        rows.append(
+            within(
+                "power law over random walk, pad-averaged band RMS",
+                "an order of magnitude apart (§3.4)",
+                sep["geometric_mean"],
+                lo,
+                hi,
+                "×",
+                basis="geometric mean over the 1–80 Hz bands, 10× within a factor 2",
+            )
+        )
+        rows[-1].ours += (
+            f" (bands {min(sep['by_band']):.3g}–{max(sep['by_band']):.3g}×, "
+            f"primary band {sep['primary_band']:.3g}×)"
+        )
+    rows += [
+        holds(
+            "full vehicle smoother than empty",
+            "yes",
+            fmt(s["full_smoother_than_empty"]),
+            s["full_smoother_than_empty"],
+            "every 1–80 Hz band",
+        ),
+        ours_only("Wk RMS, half load, pad-averaged (random walk)", half, "m/s²"),
+    ]
+    return rows
+
+
+def main(argv=None):
+    return study.main(STUDY, run_study, headline=headline, doc=__doc__, argv=argv)
 
 
 if __name__ == "__main__":
