@@ -30,22 +30,19 @@ Writes ``ga_six_dof_bands.png``, ``ga_six_dof_spectra.png`` and ``summary.json``
 
 from __future__ import annotations
 
-import argparse
-import json
 import time
-from pathlib import Path
 
+import diffrax
 import jax
+import jax.numpy as jnp
+import numpy as np
 
-jax.config.update("jax_enable_x64", True)
+from maglev_jax import guideway, plotting, ride, study
+from maglev_jax.models import eds_rigid6dof as six
+from maglev_jax.models import heave2dof
+from maglev_jax.study import CALIBRATED, holds, ours_only, rel
 
-import diffrax  # noqa: E402
-import jax.numpy as jnp  # noqa: E402
-import numpy as np  # noqa: E402
-
-from maglev_jax import guideway, plotting, ride  # noqa: E402
-from maglev_jax.models import eds_rigid6dof as six  # noqa: E402
-from maglev_jax.models import heave2dof  # noqa: E402
+STUDY = study.Study("ga_six_dof_ride", paper="ga", kind="reproduction", order=3)
 
 SPEED = 20.0  # m/s
 SIGMA = 3e-3  # m, module-joint elevation error (GA: ±3 mm)
@@ -398,17 +395,16 @@ def plot_spectra(fd, td, path):
     return plotting.save(fig, path)
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--out", type=Path, default=Path("results/ga_six_dof_ride"))
-    ap.add_argument("--smoke", action="store_true", help="2 seeds × 8 s, coarse grid (tests)")
+def add_arguments(ap):
     ap.add_argument("--n-seeds", type=int, default=8)
     ap.add_argument("--t-end", type=float, default=64.0, help="simulated time per seed [s]")
     ap.add_argument("--t-settle", type=float, default=4.0, help="discarded start [s]")
-    args = ap.parse_args(argv)
+
+
+def run(args) -> dict:
+    """The study (``--smoke``: 2 seeds × 8 s on a coarse grid): its summary."""
     if args.smoke:
         args.n_seeds, args.t_end, args.t_settle = 2, 8.0, 2.0
-    args.out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
 
     params = six.Params.ga_urban_maglev()
@@ -421,7 +417,6 @@ def main(argv=None):
     plot_bands(s, args.out / "ga_six_dof_bands.png")
     plot_spectra(fd, td, args.out / "ga_six_dof_spectra.png")
     s["runtime_s"] = time.perf_counter() - t0
-    (args.out / "summary.json").write_text(json.dumps(s, indent=2))
 
     sec = s["secondary_frequencies_hz"]
     r = s["ratio_6dof_vs_2dof"]
@@ -464,6 +459,60 @@ def main(argv=None):
     )
     print(f"  runtime {s['runtime_s']:.1f} s; wrote {args.out}/ga_six_dof_*.png, summary.json")
     return s
+
+
+_SIX_DOF_NOTE = (
+    "of the two readings of GA §5.3's masses, the car-body base rides on the frame "
+    "(models.eds_rigid6dof, base='frame') because that one gives the paper's 1 Hz and 30 %"
+)
+
+
+def headline(s: dict) -> list[study.Row]:
+    """The report's rows for GA §5 (the six-dof vehicle) from the summary."""
+    f = s["secondary_frequencies_hz"]
+    z = s["secondary_damping_ratio"]
+    m = s["iso_1h_reduced_comfort_margin"]
+    return [
+        rel(
+            "secondary bounce frequency",
+            1.0,
+            f["bounce"],
+            0.1,
+            "Hz",
+            kind=CALIBRATED,
+            note=_SIX_DOF_NOTE,
+        ),
+        rel(
+            "secondary bounce damping ratio",
+            0.30,
+            z["bounce"],
+            0.1,
+            kind=CALIBRATED,
+            note=_SIX_DOF_NOTE,
+        ),
+        holds(
+            "cruise at 20 m/s is stable",
+            "no instabilities in any dof",
+            f"max Re λ {s['max_real_pole_1_s']:.3g} 1/s",
+            s["stable"],
+            "Re λ < 0",
+            note="with b = 20 000 N·s/m and the assumed 1.2 m car-body height",
+        ),
+        ours_only(
+            "6-dof / matched 2-dof vertical 1–80 Hz RMS",
+            s["ratio_6dof_vs_2dof"]["matched_total_1_80hz"],
+        ),
+        ours_only(
+            "ISO 1 h reduced-comfort margin, vertical / lateral",
+            f"{m['vertical']:.3g} / {m['lateral']:.3g}",
+        ),
+    ]
+
+
+def main(argv=None):
+    return study.main(
+        STUDY, run, headline=headline, doc=__doc__, add_arguments=add_arguments, argv=argv
+    )
 
 
 if __name__ == "__main__":

@@ -17,21 +17,18 @@ Writes ``ga_takeoff.png``, ``ga_stability_map.png`` and ``summary.json`` to ``--
 
 from __future__ import annotations
 
-import argparse
-import json
 import time
-from pathlib import Path
 
 import jax
+import jax.numpy as jnp
+import numpy as np
 
-jax.config.update("jax_enable_x64", True)
+from maglev_jax import plotting, study
+from maglev_jax.models import eds_takeoff as et
+from maglev_jax.simulate import simulate
+from maglev_jax.study import check, holds, near, ours_only
 
-import jax.numpy as jnp  # noqa: E402
-import numpy as np  # noqa: E402
-
-from maglev_jax import plotting  # noqa: E402
-from maglev_jax.models import eds_takeoff as et  # noqa: E402
-from maglev_jax.simulate import simulate  # noqa: E402
+STUDY = study.Study("ga_takeoff_stability", paper="ga", kind="reproduction", order=2)
 
 B_VALUES = (0.0, 20000.0)
 T_END = 20.0
@@ -171,12 +168,8 @@ def plot(out, runs, m):
     return paths
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--out", type=Path, default=Path("results/ga_takeoff_stability"))
-    ap.add_argument("--smoke", action="store_true", help="coarse grid, short checks (for tests)")
-    args = ap.parse_args(argv)
-    args.out.mkdir(parents=True, exist_ok=True)
+def run(args) -> dict:
+    """The study (``--smoke``: a coarse map, short checks): its summary."""
     n_v, n_b, t_check = (12, 10, 150.0) if args.smoke else (80, 60, 400.0)
     t0 = time.perf_counter()
     runs = run_takeoff(1001 if args.smoke else 4001)
@@ -209,7 +202,6 @@ def main(argv=None):
         "smoke": bool(args.smoke),
     }
     s["total_time_s"] = time.perf_counter() - t0
-    (args.out / "summary.json").write_text(json.dumps(s, indent=2))
     paths = plot(args.out, runs, m)
 
     print("GA Urban Maglev take-off (1 m/s² to 9 m/s, a = 0.5e6 N/m) and surge–heave stability")
@@ -232,6 +224,52 @@ def main(argv=None):
               f"{c['hurwitz_stable'] == c['simulation_stable']}")  # fmt: skip
     print(f"  wrote {', '.join(str(p) for p in paths)} and {args.out / 'summary.json'}")
     return s
+
+
+def headline(s: dict) -> list[study.Row]:
+    """The report's rows for GA §4 (take-off and surge–heave stability) from the summary."""
+    e = s["energy_balance"]["b0"]
+    by_gap = s.get("liftoff_s_vs_wheel_gap", {})
+    return [
+        near(
+            "lift-off time",
+            f"about {s['paper_liftoff_s']:g} s",
+            s["paper_liftoff_s"],
+            0.1,
+            s["liftoff_s"],
+            "s",
+            note="wheel clearance 5 mm assumed (not in the paper); "
+            + ", ".join(f"{k}: {v:.2f} s" for k, v in by_gap.items()),
+        ),
+        holds(
+            "motor damping suppresses the longitudinal oscillation",
+            "suppressed",
+            f"vx amplitude {s['osc_amplitude_b0']:.3g} → {s['osc_amplitude_b20000']:.3g} m/s",
+            s["osc_amplitude_b20000"] < 0.2 * s["osc_amplitude_b0"],
+            "< 20 % of b = 0",
+        ),
+        holds(
+            "without damping the oscillation spreads to the vertical",
+            "spreads",
+            "gap amplitude {b0:.3g} mm (b = 0) vs {b20000:.3g} mm".format(
+                **s["osc_gap_amplitude_mm"]
+            ),
+            s["osc_gap_amplitude_mm"]["b0"] > 3 * s["osc_gap_amplitude_mm"]["b20000"],
+            "> 3× the damped",
+        ),
+        check(
+            "Hurwitz stability map confirmed by simulation",
+            f"{len(s['stability_checks'])} checks",
+            s["checks_agree"],
+            "all agree",
+        ),
+        ours_only("critical motor damping at 9 m/s", s["critical_b_at_9mps"], "N·s/m"),
+        ours_only("energy: thrust work (b = 0)", e["work_thrust"], "J"),
+    ]
+
+
+def main(argv=None):
+    return study.main(STUDY, run, headline=headline, doc=__doc__, argv=argv)
 
 
 if __name__ == "__main__":

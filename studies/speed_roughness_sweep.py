@@ -18,21 +18,18 @@ Writes ``speed_roughness_sweep.png``, ``summary.json`` and the sweep's store
 
 from __future__ import annotations
 
-import argparse
-import json
 import time
-from pathlib import Path
 
 import jax
+import jax.numpy as jnp
+import numpy as np
 
-jax.config.update("jax_enable_x64", True)
+from maglev_jax import guideway, lti, plotting, ride, study
+from maglev_jax.models import heave2dof
+from maglev_jax.study import check, ours_only
+from maglev_jax.sweep import sweep
 
-import jax.numpy as jnp  # noqa: E402
-import numpy as np  # noqa: E402
-
-from maglev_jax import guideway, lti, plotting, ride  # noqa: E402
-from maglev_jax.models import heave2dof  # noqa: E402
-from maglev_jax.sweep import sweep  # noqa: E402
+STUDY = study.Study("speed_roughness_sweep", paper="ga", kind="sweep", order=4)
 
 SIGMA = 3e-3  # m per module (GA)
 MODULE_LENGTH = 15.0  # m
@@ -89,22 +86,21 @@ def frequency_domain(speeds, dt, record_s):
     return [np.asarray(a) for a in jax.jit(jax.vmap(one))(jnp.asarray(speeds))]
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--out", type=Path, default=Path("results/speed_roughness_sweep"))
+def add_arguments(ap):
     ap.add_argument("--n-speeds", type=int, default=64)
     ap.add_argument("--n-seeds", type=int, default=32)
     ap.add_argument("--t-end", type=float, default=20.0, help="simulated time per case [s]")
     ap.add_argument("--dt", type=float, default=1e-3, help="output/time step [s]")
     ap.add_argument("--t-settle", type=float, default=5.0, help="discarded start [s]")
     ap.add_argument("--chunk-size", type=int, default=128)
-    ap.add_argument("--smoke", action="store_true", help="8 speeds × 4 seeds × 8 s (for tests)")
     ap.add_argument("--no-progress", action="store_true")
-    args = ap.parse_args(argv)
+
+
+def run(args) -> dict:
+    """The sweep (``--smoke``: 8 speeds × 4 seeds × 8 s): its summary."""
     if args.smoke:
         args.n_speeds, args.n_seeds, args.t_end, args.t_settle = 8, 4, 8.0, 3.0
         args.chunk_size = 16
-    args.out.mkdir(parents=True, exist_ok=True)
 
     speeds = np.linspace(5.0, 45.0, args.n_speeds)
     seeds = np.arange(args.n_seeds)
@@ -180,7 +176,6 @@ def main(argv=None):
         "max_abs_z_score": float(np.max(np.abs(z_ms))),
         "fraction_within_3_se": float(np.mean(np.abs(z_ms) < 3)),
     }
-    (args.out / "summary.json").write_text(json.dumps(summary, indent=2))
     plot(speeds, stats, (fd_rms, fd_wk, fd_gap), args, args.out / "speed_roughness_sweep.png")
 
     print(
@@ -248,6 +243,27 @@ def plot(speeds, stats, fd, args, path):
         fontsize=11,
     )
     return plotting.save(fig, path)
+
+
+def headline(s: dict) -> list[study.Row]:
+    """The report's rows (time domain against frequency domain; the sweep's size and speed)
+    from the summary."""
+    return [
+        check(
+            "time domain agrees with the frequency domain",
+            f"{100 * s['fraction_within_3_se']:.0f} % of speeds within 3 SE",
+            s["fraction_within_3_se"] >= 0.75,
+            "≥ 75 % of speeds within 3 SE",
+        ),
+        ours_only("cases", s["cases"]),
+        ours_only("cases per second", s["cases_per_s"], "1/s"),
+    ]
+
+
+def main(argv=None):
+    return study.main(
+        STUDY, run, headline=headline, doc=__doc__, add_arguments=add_arguments, argv=argv
+    )
 
 
 if __name__ == "__main__":
