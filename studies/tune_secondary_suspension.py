@@ -21,21 +21,25 @@ optimiser path; loss history) and ``summary.json`` to ``--out``.
 
 from __future__ import annotations
 
-import argparse
 import functools
-import json
 import time
-from pathlib import Path
 
 import jax
+import jax.numpy as jnp
+import numpy as np
 
-jax.config.update("jax_enable_x64", True)
+from maglev_jax import guideway, losses, plotting, study, tune
+from maglev_jax.models import heave2dof
+from maglev_jax.study import check, ours_only
 
-import jax.numpy as jnp  # noqa: E402
-import numpy as np  # noqa: E402
-
-from maglev_jax import guideway, losses, plotting, tune  # noqa: E402
-from maglev_jax.models import heave2dof  # noqa: E402
+STUDY = study.Study(
+    "tune_secondary_suspension",
+    paper="ga",
+    kind="tuning",
+    order=5,
+    smoke_by_default="the default adds a time-domain tuning over four seed sets (about 7 min "
+    "on 2 cores); smoke keeps the frequency-domain tuning against the grids",
+)
 
 SPEEDS = (10.0, 20.0, 30.0, 45.0)
 PAD_LENGTH = 3.6
@@ -205,9 +209,7 @@ def td_problem(n_seeds, t_end, dt, t_settle, dx):
     return make
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--out", type=Path, default=Path("results/tune_secondary_suspension"))
+def add_arguments(ap):
     ap.add_argument("--grid", type=int, default=100, help="k2 × c2 grid side (at c1 = 0)")
     ap.add_argument("--grid3", type=int, nargs=3, default=(25, 25, 11), help="3-D grid")
     ap.add_argument("--td-seeds", type=int, default=16)
@@ -218,14 +220,15 @@ def main(argv=None):
         help="independent seed sets for the time-domain variant (0: skip it)",
     )
     ap.add_argument("--td-t-end", type=float, default=30.0)
-    ap.add_argument("--smoke", action="store_true", help="small grids, short time domain")
     ap.add_argument("--no-progress", action="store_true")
-    args = ap.parse_args(argv)
+
+
+def run(args) -> dict:
+    """The tuning (``--smoke``: small grids, a short time domain): its summary."""
     if args.smoke:
         args.grid, args.grid3 = 40, (12, 12, 6)
         args.td_seeds, args.td_t_end = 4, 8.0
         args.td_sets = min(args.td_sets, 2)
-    args.out.mkdir(parents=True, exist_ok=True)
 
     base = heave2dof.Params.ga_urban_maglev("half")
     loss_paper = float(fd_loss(base))
@@ -336,7 +339,6 @@ def main(argv=None):
         "nelder_mead_wall_s": nm["wall_s"],
         "time_domain": time_domain,
     }
-    (args.out / "summary.json").write_text(json.dumps(summary, indent=2))
     # the landscape is drawn at the tuned c1 (a picture only: not counted in evals_grid)
     slice_at_tuned = grid_search(base, args.grid, args.grid, 1, c1_fixed=tuned["c1"])
     plot(base, res, slice_at_tuned, nm, td, summary, args.out / "tune_secondary_suspension.png")
@@ -452,6 +454,37 @@ def plot(base, res, grid2, nm, td, s, path):
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
     return plotting.save(fig, path)
+
+
+def headline(s: dict) -> list[study.Row]:
+    """The report's rows (our tuning against the paper's design and the grids) from the
+    summary."""
+    return [
+        check(
+            "gradient tuning beats the paper's k2, c2 (Wk RMS, 10–45 m/s)",
+            f"tuned {s['loss_tuned']:.4g} m/s² against the paper design's {s['loss_paper']:.4g}",
+            s["loss_tuned"] < s["loss_paper"] and s["constraints_hold"],
+            "lower, constraints hold",
+            paper="(our tuning)",
+        ),
+        check(
+            "gradient tuning against a grid search",
+            f"{s['loss_tuned']:.4g} with {s['evals_gradient']} evaluations vs grid best "
+            f"{s['loss_grid_best']:.4g} with {s['evals_grid']}",
+            s["loss_tuned"] <= s["loss_grid_best"] * (1 + 1e-6),
+            "≤ grid best",
+        ),
+        ours_only(
+            "tuned k2, c2, c1",
+            "{k2:.4g} N/m, {c2:.4g} N·s/m, {c1:.4g} N·s/m".format(**s["params_tuned"]),
+        ),
+    ]
+
+
+def main(argv=None):
+    return study.main(
+        STUDY, run, headline=headline, doc=__doc__, add_arguments=add_arguments, argv=argv
+    )
 
 
 if __name__ == "__main__":
