@@ -31,20 +31,18 @@ Writes ``nagai_step_responses.png``, ``nagai_psd.png``, ``nagai_mass_ratio.png``
 from __future__ import annotations
 
 import argparse
-import json
 import time
-from pathlib import Path
 
+import equinox as eqx
 import jax
+import jax.numpy as jnp
+import numpy as np
 
-jax.config.update("jax_enable_x64", True)
+from maglev_jax import lti, plotting, ride, study, tune
+from maglev_jax.models import active_heave as ah
+from maglev_jax.study import check, holds, monotonic, near, ours_only, within
 
-import equinox as eqx  # noqa: E402
-import jax.numpy as jnp  # noqa: E402
-import numpy as np  # noqa: E402
-
-from maglev_jax import lti, plotting, ride, tune  # noqa: E402
-from maglev_jax.models import active_heave as ah  # noqa: E402
+STUDY = study.Study("nagai_active_suspension", paper="nagai", kind="reproduction", order=1)
 
 LAB_H = 3.2e12  # the paper's largest laboratory weight (Fig. 4)
 MLU_H = (0.5e14, 1e14, 5e14, 10e14)  # Table 3
@@ -529,17 +527,21 @@ def plot(out, steps, f, sp, fixed, alphas, f_mr, t_mr, mr, tun, gap_limit):
     return paths
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--out", type=Path, default=Path("results/nagai_active_suspension"))
-    ap.add_argument("--smoke", action="store_true", help="coarse grids, short tuning (for tests)")
-    ap.add_argument("--gap-limit-mm", type=float, default=20.0,
+def _gap_limit_mm(text):
+    value = float(text)
+    if not value > 0:
+        raise argparse.ArgumentTypeError("--gap-limit-mm must be > 0")
+    return value
+
+
+def add_arguments(ap):
+    ap.add_argument("--gap-limit-mm", type=_gap_limit_mm, default=20.0,
                     help="3σ gap-variation limit of the tuning [mm] (default 20)")  # fmt: skip
     ap.add_argument("--no-progress", action="store_true", help="no tuning progress bar")
-    args = ap.parse_args(argv)
-    if not args.gap_limit_mm > 0:
-        ap.error("--gap-limit-mm must be > 0")
-    args.out.mkdir(parents=True, exist_ok=True)
+
+
+def run(args) -> dict:
+    """The study (``--smoke``: coarse grids, a short tuning): its summary."""
     n_freq = 400 if args.smoke else 2000
     alphas = np.linspace(0.5, 5.0, 7 if args.smoke else 19)
     n_grid, steps = (8, 15) if args.smoke else (40, 60)
@@ -556,7 +558,6 @@ def main(argv=None):
     s = summarise(steps_r, stab, gains, per_h, fixed, sp, alphas, mr, tun, scan)
     s["total_time_s"] = time.perf_counter() - t0
     s["smoke"] = bool(args.smoke)
-    (args.out / "summary.json").write_text(json.dumps(s, indent=2))
     paths = plot(args.out, steps_r, f, sp, fixed, alphas, f_mr, t_mr, mr, tun, gap_limit)
 
     lab = s["lab"]
@@ -629,6 +630,129 @@ def main(argv=None):
         print("  every closed loop is stable (all poles in the open left half-plane)")
     print(f"  wrote {', '.join(str(p) for p in paths)} and {args.out / 'summary.json'}")
     return s
+
+
+def headline(s: dict) -> list[study.Row]:
+    """The report's rows for Nagai, Moran & Tanaka 1990 from the summary."""
+    m = s["mass_ratio_trend"]
+    st = s["mlu001_steps"]
+    active = [k for k in st if k != "mlu_passive"]  # Table 3's H, ascending
+    under = [st[k]["carbody"]["undershoot_pct"] for k in active]
+    over = [st[k]["carbody"]["overshoot_pct"] for k in active]
+    red = list(s["psd_peak_reduction"].values())
+    fp = s["fixed_point"]
+    lab = s["lab"]
+    truck = (lab["passive_truck"]["overshoot_pct"], lab["active_truck"]["overshoot_pct"])
+    settle = m["gap_settling_s"]
+    i_min = min(range(len(settle)), key=settle.__getitem__)
+    return [
+        near(
+            "lab model car-body overshoot, passive",
+            "85 %",
+            85.0,
+            5.0,
+            s["overshoot_passive"],
+            "%",
+            note="Table 1 values; the paper rounds to 5 %",
+        ),
+        within(
+            "lab model car-body overshoot, active",
+            "< 25 %",
+            s["overshoot_active"],
+            0.0,
+            25.0,
+            "%",
+            note="at the paper's H = 3.2e12; μ = 1 assumed (not printed)",
+        ),
+        near(
+            "settling-time reduction",
+            "25 %",
+            25.0,
+            5.0,
+            100 * s["settling_reduction"],
+            "%",
+        ),
+        holds(
+            "truck overshoot almost the same active as passive",
+            "almost the same",
+            f"{truck[0]:.3g} → {truck[1]:.3g} %",
+            abs(truck[1] - truck[0]) <= 5.0,
+            "within ± 5 % points, the paper's rounding step",
+        ),
+        holds(
+            "PSD cut around the resonances (MLU001, 0.5–3 Hz)",
+            "lower",
+            f"{min(red):.3g}–{max(red):.3g}× cut",
+            min(red) > 1.0,
+            "cut > 1 at every H",
+        ),
+        holds(
+            "… and more with larger H (Table 3's H)",
+            "increases with H",
+            " → ".join(f"{x:.4g}" for x in red)
+            + "× over H = "
+            + ", ".join(k for k in s["psd_peak_reduction"]),
+            monotonic(red, increasing=True),
+            "the cut grows with H",
+        ),
+        holds(
+            "PSD raised at high frequency",
+            "raised",
+            f"{min(s['psd_ratio_at_10hz'].values()):.3g}× passive at 10 Hz",
+            min(s["psd_ratio_at_10hz"].values()) > 1.0,
+            "ratio > 1",
+        ),
+        check(
+            "fixed point of all PSD curves at √(k1/m1)/2π",
+            f"{s['fixed_point_hz']:.4g} Hz against {fp['predicted_hz']:.4g} Hz "
+            f"(spread {fp['spread_at_f1_rel']:.1e})",
+            abs(s["fixed_point_hz"] / fp["predicted_hz"] - 1) <= 0.01,
+            "within 1 %",
+            paper="a common point (no frequency given)",
+            note="the compared value is our model's own √(k1/m1), not a number of the paper",
+        ),
+        holds(
+            "MLU001 car body: undershoot grows, overshoot falls with H",
+            "yes",
+            f"undershoot {' → '.join(f'{x:.3g}' for x in under)} %, overshoot "
+            f"{' → '.join(f'{x:.3g}' for x in over)} %",
+            min(under) > 5.0 and monotonic(under, True) and monotonic(over, False),
+            "undershoot > 5 %, rising; overshoot falling",
+        ),
+        near(
+            "mass ratio with the smallest gap-step peak",
+            "about 2.5",
+            2.5,
+            0.5,
+            m["alpha_min_gap_peak"],
+            note=f"on the α grid {m['alpha'][0]:g}–{m['alpha'][-1]:g} ({len(m['alpha'])} values)",
+        ),
+        holds(
+            "gap settling falls with mass ratio up to 2.5, then rises",
+            "falls, then rises",
+            " → ".join(f"{x:.2f}" for x in settle) + " s",
+            0 < i_min < len(settle) - 1,
+            "minimum inside the α range",
+        ),
+        holds(
+            "higher mass ratio improves ride comfort",
+            "markedly",
+            f"Wk {m['wk_rms'][0]:.3g} → {m['wk_rms'][-1]:.3g} m/s²",
+            m["wk_rms_falls_with_alpha"] and m["wk_rms"][-1] <= 0.5 * m["wk_rms"][0],
+            "Wk falls with α, at least halved",
+        ),
+        ours_only(
+            "tuned (H, μ) under a 3σ gap limit",
+            f"a_w {s['tuned_design']['wk_rms']:.3g} m/s², "
+            f"gap {s['tuned_design']['gap_3sigma_mm']:.3g} mm",
+        ),
+    ]
+
+
+def main(argv=None):
+    return study.main(
+        STUDY, run, headline=headline, doc=__doc__, add_arguments=add_arguments, argv=argv
+    )
 
 
 if __name__ == "__main__":
