@@ -20,21 +20,24 @@ to ``--out`` (default ``results/bench_freqresp/``).
 
 from __future__ import annotations
 
-import argparse
-import json
 import platform
 import time
-from pathlib import Path
 
 import jax
+import jax.numpy as jnp
+import numpy as np
 
-jax.config.update("jax_enable_x64", True)
+from maglev_jax import lti, study
+from maglev_jax.models import heave2dof
+from maglev_jax.study import ours_only
 
-import jax.numpy as jnp  # noqa: E402
-import numpy as np  # noqa: E402
-
-from maglev_jax import lti  # noqa: E402
-from maglev_jax.models import heave2dof  # noqa: E402
+STUDY = study.Study(
+    "bench_freqresp",
+    paper="tools",
+    kind="benchmark",
+    order=1,
+    smoke_by_default="the full 10 000 × 2 000 benchmark takes about 70 s; the README quotes it",
+)
 
 
 def designs(n_side: int) -> heave2dof.Params:
@@ -65,18 +68,17 @@ def time_best(fn, *args, repeats):
     return best
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--out", type=Path, default=Path("results/bench_freqresp"))
+def add_arguments(ap):
     ap.add_argument("--designs-side", type=int, default=100, help="k2 × c2 grid side (100²)")
     ap.add_argument("--n-freq", type=int, default=2000)
     ap.add_argument("--baseline-designs", type=int, default=200)
     ap.add_argument("--repeats", type=int, default=5)
-    ap.add_argument("--smoke", action="store_true", help="tiny sizes (for tests)")
-    args = ap.parse_args(argv)
+
+
+def run(args) -> dict:
+    """The benchmark (``--smoke``: tiny sizes): its summary."""
     if args.smoke:
         args.designs_side, args.n_freq, args.baseline_designs, args.repeats = 10, 200, 10, 2
-    args.out.mkdir(parents=True, exist_ok=True)
     import control
 
     params = designs(args.designs_side)
@@ -137,7 +139,6 @@ def main(argv=None):
         "backend": jax.default_backend(),
         "machine": platform.machine(),
     }
-    (args.out / "summary.json").write_text(json.dumps(summary, indent=2))
     print(f"freqresp of {n_designs} heave2dof designs × {args.n_freq} frequencies")
     print(
         f"  maglev_jax (auto: Hessenberg): {summary['ours_s']:.3f} s "
@@ -154,6 +155,24 @@ def main(argv=None):
         f"max rel diff {max_rel:.1e}"
     )
     return summary
+
+
+def headline(s: dict) -> list[study.Row]:
+    """The report's row (the speed-up over a python-control loop) from the summary."""
+    return [
+        ours_only(
+            "frequency responses vs a python-control loop",
+            s["speedup_vs_control"],
+            "×",
+            paper="python-control loop",
+        )
+    ]
+
+
+def main(argv=None):
+    return study.main(
+        STUDY, run, headline=headline, doc=__doc__, add_arguments=add_arguments, argv=argv
+    )
 
 
 if __name__ == "__main__":
