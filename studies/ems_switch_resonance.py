@@ -19,28 +19,24 @@ Writes ``ems_resonance.png`` and ``summary.json`` to ``--out`` (default
 
 from __future__ import annotations
 
-import argparse
-import json
 import time
-from pathlib import Path
 
 import jax
+import jax.numpy as jnp
+import numpy as np
+from jax.flatten_util import ravel_pytree
 
-jax.config.update("jax_enable_x64", True)
-
-import jax.numpy as jnp  # noqa: E402
-import numpy as np  # noqa: E402
-from jax.flatten_util import ravel_pytree  # noqa: E402
-
-from maglev_jax import plotting  # noqa: E402
-from maglev_jax.guideway import girders  # noqa: E402
-from maglev_jax.models import ems_switch as es  # noqa: E402
-from maglev_jax.simulate import simulate  # noqa: E402
+from maglev_jax import plotting, study
+from maglev_jax.guideway import girders
+from maglev_jax.models import ems_switch as es
+from maglev_jax.simulate import simulate
 
 FRONT = 25.5  # m: bogies 1-6 over the long span (8.4-25.9 m)
 AMPLITUDE = 1e4  # N
 SETTLE_S = 3.0  # s of standing before the sweep
 PAPER = {"static_long_span_mm": -1.7, "vertical_gap_swing_mm": 1.2, "lateral_gap_swing_mm": 4.0}
+
+STUDY = study.Study("ems_switch_resonance", paper="ems_switch", kind="reproduction", order=6)
 
 
 def coupled_modes(p: es.Params, drive: es.Drive, y) -> list[dict]:
@@ -68,19 +64,18 @@ def coupled_modes(p: es.Params, drive: es.Drive, y) -> list[dict]:
     return out
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--out", type=Path, default=Path("results/ems_switch_resonance"))
-    ap.add_argument("--smoke", action="store_true", help="a fast 9-14 Hz sweep (for tests)")
+def add_arguments(ap):
+    """The sweep (``--smoke``: a fast 9-14 Hz sweep at 2 Hz/s, for tests)."""
     ap.add_argument("--f0", type=float, default=8.0, help="sweep start [Hz] (default 8)")
     ap.add_argument("--f1", type=float, default=16.0, help="sweep end [Hz] (default 16)")
     ap.add_argument("--rate", type=float, default=0.25,
                     help="sweep rate [Hz/s] (default 0.25: slow enough for the 2 %%-damped "
                          "modes to build up to near their steady resonance)")  # fmt: skip
-    args = ap.parse_args(argv)
+
+
+def run(args) -> dict:
     if not 0 < args.f0 < args.f1 or not args.rate > 0:
-        ap.error("need 0 < --f0 < --f1 and --rate > 0")
-    args.out.mkdir(parents=True, exist_ok=True)
+        raise SystemExit("ems_switch_resonance: need 0 < --f0 < --f1 and --rate > 0")
     f0, f1, rate = (9.0, 14.0, 2.0) if args.smoke else (args.f0, args.f1, args.rate)
     t1 = (f1 - f0) / rate
     n_save = int(min(40001, max(2001, 400 * t1)))
@@ -163,7 +158,6 @@ def main(argv=None):
         "sim_time_s": t_sim,
         "smoke": bool(args.smoke),
     }  # fmt: skip
-    (args.out / "summary.json").write_text(json.dumps(s, indent=2))
 
     plt = plotting.use_agg()
     fig, axes = plt.subplots(3, 1, figsize=(10, 9), sharex=True)
@@ -211,6 +205,70 @@ def main(argv=None):
     print(f"  levitation holds (no contact event): {s['levitation_holds']}")
     print(f"  wrote {path} and {args.out / 'summary.json'}")
     return s
+
+
+def headline(s: dict) -> list[study.Row]:
+    """The paper's case-1 numbers against ours (static deflection, resonance swings, gaps)."""
+    v1 = s["modes"]["seg2_vertical_1"]
+    l1 = s["modes"]["seg2_lateral_1"]
+    lat = max(s["lateral_gap_swing_mm_per_bogie"])
+    vg = s["vertical_gap_mm"]
+    v_swing = max(s["vertical_gap_swing_mm_per_bogie"])
+    return [
+        study.near(
+            "long-span static deflection",
+            "about −1.7 mm",
+            -1.7,
+            0.1,
+            s["static_long_span_mid_mm"],
+            "mm",
+        ),
+        study.near(
+            "long span 1st vertical resonance swing",
+            "±2.2 mm",
+            2.2,
+            0.1,
+            v1["dynamic_amplitude_mm"],
+            "mm",
+        ),
+        study.ours_only(
+            "  … its coupled damping / F/(2ζk) prediction",
+            f"ζ {v1['coupled_damping_ratio']:.3f} (bare {v1['bare_damping_ratio']:.3f}); "
+            f"{v1['steady_resonance_coupled_mm']:.2f} mm",
+        ),
+        study.near(
+            "long span 1st lateral resonance swing",
+            "±3.5 mm",
+            3.5,
+            0.1,
+            l1["dynamic_amplitude_mm"],
+            "mm",
+        ),
+        study.near(
+            "vertical gap swing about 8 mm (largest bogie)",
+            "±1.2 mm",
+            1.2,
+            0.1,
+            v_swing,
+            "mm",
+        ),
+        study.ours_only(
+            "vertical gap during the sweep (min–max)", f"{vg['min']:.2f}–{vg['max']:.2f} mm"
+        ),
+        study.near("largest lateral gap swing of a bogie", "±4 mm", 4.0, 1.0, lat, "mm"),
+        study.holds(
+            "levitation holds through resonance",
+            "holds",
+            study.fmt(s["levitation_holds"]),
+            s["levitation_holds"],
+            "no contact event",
+        ),
+    ]
+
+
+def main(argv=None):
+    return study.main(STUDY, run, headline=headline, doc=__doc__, add_arguments=add_arguments,
+                      argv=argv)  # fmt: skip
 
 
 if __name__ == "__main__":
