@@ -23,21 +23,16 @@ Writes ``ems_contact_speed.png`` and ``summary.json`` to ``--out`` (default
 
 from __future__ import annotations
 
-import argparse
-import json
+import math
 import time
-from pathlib import Path
 
+import equinox as eqx
 import jax
+import jax.numpy as jnp
+import numpy as np
 
-jax.config.update("jax_enable_x64", True)
-
-import equinox as eqx  # noqa: E402
-import jax.numpy as jnp  # noqa: E402
-import numpy as np  # noqa: E402
-
-from maglev_jax import plotting, tune  # noqa: E402
-from maglev_jax.models import ems_switch as es  # noqa: E402
+from maglev_jax import plotting, study, tune
+from maglev_jax.models import ems_switch as es
 
 CONTACT_MM = 13.5
 TUNE_SPEED_KMH = 20.0
@@ -46,6 +41,9 @@ PAPER_SIMULATED = {20.0: 14.0, 25.0: 19.0}  # mm (Fig. 17, read off)
 TAU = 5e-4  # m, smooth-maximum temperature
 K_BOUNDS = (5e3, 3e5)
 C_BOUNDS = (2e2, 3e4)
+
+STUDY = study.Study("ems_switch_contact_speed", paper="ems_switch", kind="reproduction", order=7,
+                    args=("--no-progress",))  # fmt: skip
 
 
 class AirSprings(eqx.Module):
@@ -122,9 +120,9 @@ def gradients(p, n_save, fd_names=("k_air_y", "c_air_y", "K_z", "K_g")):
     for i, name in enumerate(names):
         if name not in fd_names:
             continue
-        h = 1e-2 * float(theta0[i])  # 1e-3 is below the adaptive solver's noise at rtol 1e-5
-        e = jnp.zeros(4).at[i].set(h)
-        fd[name] = (float(fj(theta0 + e)) - float(fj(theta0 - e))) / (2 * h)
+        # relative step 1e-2: 1e-3 is below the adaptive solver's noise at rtol 1e-5
+        fd[name] = float(study.central_difference(lambda x, i=i: fj(theta0.at[i].set(x)),
+                                                  float(theta0[i]), 1e-2))  # fmt: skip
     return {
         "smooth_max_m": float(val),
         "grad": dict(zip(names, np.asarray(g).tolist(), strict=True)),
@@ -151,13 +149,12 @@ def run_tuning(p, n_save, steps, progress):
     return res, time.perf_counter() - t0
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--out", type=Path, default=Path("results/ems_switch_contact_speed"))
-    ap.add_argument("--smoke", action="store_true", help="fewer speeds, short tuning (tests)")
+def add_arguments(ap):
+    """``--no-progress`` (``--smoke``: fewer speeds, a short tuning, for tests)."""
     ap.add_argument("--no-progress", action="store_true")
-    args = ap.parse_args(argv)
-    args.out.mkdir(parents=True, exist_ok=True)
+
+
+def run(args) -> dict:
     speeds = np.array([15.0, 25.0]) if args.smoke else np.arange(5.0, 25.1, 2.5)
     n_save = 101 if args.smoke else 801
     steps = 2 if args.smoke else 12
@@ -210,7 +207,6 @@ def main(argv=None):
         "smoke": bool(args.smoke),
     }
     s["total_time_s"] = time.perf_counter() - t_start
-    (args.out / "summary.json").write_text(json.dumps(s, indent=2))
 
     plt = plotting.use_agg()
     fig, ax = plt.subplots(figsize=(8, 5))
@@ -248,6 +244,111 @@ def main(argv=None):
     print(f"  re-simulated: contact {s['contact_speed_tuned_note']}")
     print(f"  wrote {path} and {args.out / 'summary.json'}")
     return s
+
+
+# ---------------------------------------------------------------------------------------------
+# headline rows
+
+
+def _speed(x) -> float | None:
+    """A contact speed from a summary: None where the study found no contact in its speed range
+    (written as null; older summaries wrote NaN)."""
+    if x is None:
+        return None
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def speed_text(v: float | None, v_max: float) -> str:
+    """A contact speed [km/h], or "> v_max" where there is no contact up to the top speed."""
+    return f"> {v_max:g} km/h (no contact in the range)" if v is None else f"{v:.1f} km/h"
+
+
+def contact_speed_raised(nominal: float | None, tuned: float | None) -> bool:
+    """Whether the tuning raises the contact speed (None: no contact up to the top speed): a
+    tuned design without contact in the range raises it from any nominal contact speed; with no
+    nominal contact in the range either, nothing is shown."""
+    if nominal is None:
+        return False
+    return tuned is None or tuned > nominal
+
+
+_EMS_FIT_NOTE = (
+    "the pole width w_m (and k_y of the air springs) were fitted in least squares "
+    "to the measured 6.4, 9.8, 18.6 mm at 5, 15, 25 km/h (models.ems_switch."
+    "CALIBRATED_POLE_WIDTH)"
+)
+
+
+def headline(s: dict) -> list[study.Row]:
+    """The contact speed and the measured maxima (calibrated), the tuning and the gradients."""
+    sp = s["speeds_kmh"]
+    mx = s["max_lateral_gap_mm"]
+    v_max = max(sp)
+    vc = _speed(s.get("contact_speed_kmh"))
+    vt = _speed(s.get("contact_speed_tuned_kmh"))
+    rows = [
+        study.within(
+            "contact speed (13.5 mm lateral gap)",
+            "about 18 km/h",
+            vc,
+            17.0,
+            19.0,
+            "km/h",
+            basis="± 1 km/h, the precision of the paper's number",
+            kind=study.CALIBRATED,
+            note=_EMS_FIT_NOTE + "; the contact speed is read off that fitted curve",
+        ),
+        study.holds(
+            "maximum lateral gap grows with speed",
+            "roughly linearly",
+            " → ".join(f"{x:.1f}" for x in mx) + f" mm (r = {study.pearson(sp, mx):.2f})",
+            len(mx) > 2 and study.pearson(sp, mx) >= 0.9,
+            "linear correlation r ≥ 0.9 over ≥ 3 speeds",
+            kind=study.CALIBRATED,
+            note=_EMS_FIT_NOTE + "; the curve's trend follows the three fitted points",
+        ),
+    ]
+    rows[0].ours = speed_text(vc, v_max)
+    for k, v in s.get("paper_measured_mm", {}).items():
+        if float(k) in sp:
+            rows.append(
+                study.rel(
+                    f"max lateral gap at {k} km/h (measured)",
+                    v,
+                    mx[sp.index(float(k))],
+                    0.3,
+                    "mm",
+                    kind=study.CALIBRATED,
+                    note=_EMS_FIT_NOTE,
+                )
+            )
+    rows.append(
+        study.check(
+            "tuned air springs raise the contact-free speed",
+            f"{speed_text(vc, v_max)} → {speed_text(vt, v_max)}",
+            contact_speed_raised(vc, vt),
+            "re-simulated: higher, or no contact up to the top speed",
+            paper="(our tuning)",
+        )
+    )
+    g = s["gradient_at_20kmh"]
+    for name, fd in g["grad_fd"].items():
+        ad = g["grad"][name]
+        rows.append(
+            study.check(
+                f"gradient d(max gap)/d{name}: autodiff against finite differences",
+                f"{ad:.4g} / {fd:.4g}",
+                fd != 0 and abs(ad / fd - 1) <= 0.05,
+                "within 5 %",
+            )
+        )
+    return rows
+
+
+def main(argv=None):
+    return study.main(STUDY, run, headline=headline, doc=__doc__, add_arguments=add_arguments,
+                      argv=argv)  # fmt: skip
 
 
 if __name__ == "__main__":
