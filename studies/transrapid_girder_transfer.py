@@ -27,23 +27,17 @@ Writes ``transrapid_factors.png``, ``transrapid_foundation_loads.png``,
 
 from __future__ import annotations
 
-import argparse
-import json
 import time
-from pathlib import Path
 
 import jax
+import jax.numpy as jnp
+import numpy as np
 
-jax.config.update("jax_enable_x64", True)
-
-import jax.numpy as jnp  # noqa: E402
-import numpy as np  # noqa: E402
-
-from maglev_jax import plotting  # noqa: E402
-from maglev_jax.guideway import girders  # noqa: E402
-from maglev_jax.magnets import transrapid as mt  # noqa: E402
-from maglev_jax.models import transrapid_vertical as tv  # noqa: E402
-from maglev_jax.ride.spectra import peak_frequency_hz  # noqa: E402
+from maglev_jax import plotting, study
+from maglev_jax.guideway import girders
+from maglev_jax.magnets import transrapid as mt
+from maglev_jax.models import transrapid_vertical as tv
+from maglev_jax.ride.spectra import peak_frequency_hz
 
 SPEEDS_KMH = (80.0, 100.0, 120.0)
 N_SAVE = 4096
@@ -52,6 +46,9 @@ STIFFNESS_FACTORS = (0.5, 2.0)
 SMOKE_DAMPING_FACTORS = (0.5, 1.0, 2.0)
 SMOKE_STIFFNESS_FACTORS = (0.5,)  # the paper's "softer spring" comparison, in smoke mode too
 KEYS = ("force", "torque", "pitch", "heave")
+
+STUDY = study.Study("transrapid_girder_transfer", paper="transrapid", kind="reproduction",
+                    order=8)  # fmt: skip
 
 
 def with_bearing(p, k_factor, d_factor):
@@ -234,12 +231,8 @@ def plot_bearings(plt, p, designs, amps, filtered, ts, path):
     return plotting.save(fig, path)
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--out", type=Path, default=Path("results/transrapid_girder_transfer"))
-    ap.add_argument("--smoke", action="store_true", help="three bearing designs (tests)")
-    args = ap.parse_args(argv)
-    args.out.mkdir(parents=True, exist_ok=True)
+def run(args) -> dict:
+    """The study (``--smoke``: three damping designs and the softer bearing, for tests)."""
     t_start = time.perf_counter()
     p = tv.Params.transrapid()
     F0, M0 = (float(v) for v in tv.reference_loads(p))
@@ -346,7 +339,6 @@ def main(argv=None):
         "smoke": bool(args.smoke),
     }
     s["total_time_s"] = time.perf_counter() - t_start
-    (args.out / "summary.json").write_text(json.dumps(s, indent=2))
 
     plt = plotting.use_agg()
     paths = [
@@ -394,6 +386,93 @@ def main(argv=None):
               "paper: slightly larger")  # fmt: skip
     print(f"  wrote {', '.join(str(x) for x in paths)} and {args.out / 'summary.json'}")
     return s
+
+
+# ---------------------------------------------------------------------------------------------
+# headline rows
+
+_TRANSRAPID_FIT_NOTE = (
+    "the 60 t middle-section mass (sets the bearing stiffness from the 40 µm "
+    "compression) and the bearing offset 4.25 m were chosen to give 63 and 100 Hz "
+    "(guideway.girders, models.transrapid_vertical)"
+)
+
+
+def headline(s: dict) -> list[study.Row]:
+    """The girder eigenfrequencies (calibrated), the spectral peaks, the damping trends, the
+    softer bearing (§5.4) and the foundation force."""
+    e = s["eigenfrequencies_hz"]
+    rows = [
+        study.rel(
+            "rigid girder heave eigenfrequency",
+            63.0,
+            e["heave"],
+            0.02,
+            "Hz",
+            kind=study.CALIBRATED,
+            note=_TRANSRAPID_FIT_NOTE,
+        ),
+        study.rel(
+            "rigid girder pitch eigenfrequency",
+            100.0,
+            e["pitch"],
+            0.02,
+            "Hz",
+            kind=study.CALIBRATED,
+            note=_TRANSRAPID_FIT_NOTE,
+        ),
+    ]
+    worst = {k: 0.0 for k in ("magnet", "pole", "slot")}
+    for by_speed in s["peak_rel_error"].values():
+        for k, v in by_speed.items():
+            worst[k] = max(worst[k], abs(v))
+    for k in ("magnet", "pole"):
+        rows.append(
+            study.check(
+                f"spectral peaks at v/λ of the {k} period (80, 100, 120 km/h)",
+                f"worst {worst[k]:.2%} off",
+                worst[k] <= 0.02,
+                "within 2 %",
+                paper="at v/λ",
+                note="against our own λ (magnet length and pole pitch assumed, not in the "
+                "paper): the excitation's kinematics and our peak finder",
+            )
+        )
+    ch = s["damping_change_first_to_last"]
+    keys = ("force_pole_N", "torque_pole_Nm", "force_magnet_N", "torque_magnet_Nm",
+            "force_magnet_harmonic_N", "torque_magnet_harmonic_Nm")  # fmt: skip
+    for k in (k for k in keys if k in ch):
+        what = k.rsplit("_", 1)[0].replace("_", "-")
+        rows.append(
+            study.holds(
+                f"more bearing damping lowers the {what} amplitude",
+                "lower",
+                f"{ch[k]:+.1%} (lowest to highest damping)",
+                ch[k] <= -0.05,
+                "falls by ≥ 5 %",
+            )
+        )
+    for soft in s.get("bearing_stiffness_study", []):
+        if soft["stiffness_factor"] >= 1.0:
+            continue
+        f0, f1 = soft["nominal"]["force_pole_N"], soft["force_pole_N"]
+        m0, m1 = soft["nominal"]["torque_pole_Nm"], soft["torque_pole_Nm"]
+        rows.append(
+            study.holds(
+                f"softer bearing (k×{soft['stiffness_factor']:g}): pole-period amplitudes",
+                "slightly larger (§5.4)",
+                f"force {f0:.3g} → {f1:.3g} N ({f1 / f0 - 1:+.0%}), torque {m0:.3g} → "
+                f"{m1:.3g} N·m ({m1 / m0 - 1:+.0%})",
+                all(1.0 < b / a <= 1.5 for a, b in ((f0, f1), (m0, m1))),
+                "force and torque larger, by at most 50 %",
+            )
+        )
+    rows.append(study.ours_only("foundation force peak / F0", s["foundation_force_max_over_F0"]))
+    return rows
+
+
+def main(argv=None):
+    return study.main(STUDY, run, headline=headline, doc=__doc__, argv=argv)
 
 
 if __name__ == "__main__":
