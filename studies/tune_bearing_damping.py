@@ -27,21 +27,15 @@ Writes ``tune_bearing_damping.png`` and ``summary.json`` to ``--out`` (default
 
 from __future__ import annotations
 
-import argparse
-import json
 import time
-from pathlib import Path
 
 import jax
+import jax.numpy as jnp
+import numpy as np
 
-jax.config.update("jax_enable_x64", True)
-
-import jax.numpy as jnp  # noqa: E402
-import numpy as np  # noqa: E402
-
-from maglev_jax import plotting, tune  # noqa: E402
-from maglev_jax.guideway import girders  # noqa: E402
-from maglev_jax.models import transrapid_vertical as tv  # noqa: E402
+from maglev_jax import plotting, study, tune
+from maglev_jax.guideway import girders
+from maglev_jax.models import transrapid_vertical as tv
 
 SPEED_KMH = 100.0
 VERIFY_KMH = (80.0, 100.0, 120.0)
@@ -51,6 +45,15 @@ ZETA_MAX = 0.15
 K_BOUNDS = (1e9, 1e10)
 D_BOUNDS = (1e5, 1e7)
 FD_STEP = 1e-3
+
+STUDY = study.Study(
+    "tune_bearing_damping",
+    paper="transrapid",
+    kind="tuning",
+    order=9,
+    smoke_by_default="the full tuning takes about 8 min on 2 cores (two smoke steps check "
+    "that it runs and that its gradient matches finite differences)",
+)
 
 
 def with_girders(p, g):
@@ -93,9 +96,8 @@ def gradients(p, speed, fd_names):
     for i, name in enumerate(names):
         if name not in fd_names:
             continue
-        h = FD_STEP * float(theta0[i])
-        e = jnp.zeros(2).at[i].set(h)
-        fd[name] = (float(fj(theta0 + e)) - float(fj(theta0 - e))) / (2 * h)
+        fd[name] = float(study.central_difference(lambda x, i=i: fj(theta0.at[i].set(x)),
+                                                  float(theta0[i]), FD_STEP))  # fmt: skip
     grad = dict(zip(names, np.asarray(grad).tolist(), strict=True))
     return {
         "measure": float(val),
@@ -159,13 +161,12 @@ def verify(p, tuned_girders, speeds_kmh):
     return {"J": J, "force_pole": fp, "torque_pole": mp, "torque_magnet": mm, "ok": ok}, elapsed
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--out", type=Path, default=Path("results/tune_bearing_damping"))
-    ap.add_argument("--smoke", action="store_true", help="two tuning steps (tests)")
+def add_arguments(ap):
+    """``--no-progress`` (``--smoke``: two tuning steps, for tests)."""
     ap.add_argument("--no-progress", action="store_true")
-    args = ap.parse_args(argv)
-    args.out.mkdir(parents=True, exist_ok=True)
+
+
+def run(args) -> dict:
     t_start = time.perf_counter()
     p = tv.Params.transrapid()
     speed = SPEED_KMH / 3.6
@@ -243,7 +244,6 @@ def main(argv=None):
         abs(ver["J"][1][i100] - float(res.loss)) <= 1e-6 * abs(float(res.loss))
     )
     s["total_time_s"] = time.perf_counter() - t_start
-    (args.out / "summary.json").write_text(json.dumps(s, indent=2))
 
     plt = plotting.use_agg()
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.3))
@@ -299,6 +299,52 @@ def main(argv=None):
               f"{ver['J'][1][i]:.5f}")  # fmt: skip
     print(f"  wrote {path} and {args.out / 'summary.json'}")
     return s
+
+
+def headline(s: dict) -> list[study.Row]:
+    """The gradient check, then the tuned bearing (smoke: the tuning only runs)."""
+    g = s["gradient"]
+    t = s["tuned"]
+    v = s["verification"]
+    rows = [
+        study.check(
+            "gradient of the pole-band foundation measure against finite differences",
+            ", ".join(f"{k} {d:.1e}" for k, d in g["rel_diff"].items()),
+            max(g["rel_diff"].values()) < 1e-3,
+            "rel. diff < 1e-3",
+        ),
+    ]
+    if s.get("smoke"):
+        # two optimiser steps only: a check that the tuning runs, not a tuned design
+        return rows + [
+            study.ours_only(
+                "tuning (smoke: 2 optimiser steps, not a converged design; the full run is "
+                "`python studies/tune_bearing_damping.py`, about 8 min)",
+                f"J {s['tuning']['measure_start']:.3g} → {s['tuning']['measure_end']:.3g}",
+            )
+        ]
+    return rows + [
+        study.check(
+            "tuned bearing lowers the measure at 80/100/120 km/h (re-simulated)",
+            " / ".join(
+                f"{a:.3g}→{b:.3g}" for a, b in zip(v["J_nominal"], v["J_tuned"], strict=True)
+            ),
+            all(b < a for a, b in zip(v["J_nominal"], v["J_tuned"], strict=True))
+            and s["tuned_within_limits"],
+            "all lower, within limits",
+            paper="(our tuning)",
+        ),
+        study.ours_only(
+            "tuned bearing",
+            f"{t['bearing_stiffness_N_per_m']:.3g} N/m, {t['bearing_damping_N_s_per_m']:.3g} N·s/m "
+            f"({t['static_compression_um']:.0f} µm, ζ {t['damping_ratio_heave']:.2f})",
+        ),
+    ]
+
+
+def main(argv=None):
+    return study.main(STUDY, run, headline=headline, doc=__doc__, add_arguments=add_arguments,
+                      argv=argv)  # fmt: skip
 
 
 if __name__ == "__main__":
