@@ -26,22 +26,17 @@ Writes ``summary.json`` (``pass_s``, ``compile_s``, ``speedup_vs_solve_ivp``, â€
 
 from __future__ import annotations
 
-import argparse
-import json
 import os
 import platform
 import time
-from pathlib import Path
 
 import jax
+import jax.numpy as jnp
+import numpy as np
 
-jax.config.update("jax_enable_x64", True)
-
-import jax.numpy as jnp  # noqa: E402
-import numpy as np  # noqa: E402
-
-from maglev_jax.models import transrapid_vertical as tv  # noqa: E402
-from maglev_jax.simulate import simulate  # noqa: E402
+from maglev_jax import study
+from maglev_jax.models import transrapid_vertical as tv
+from maglev_jax.simulate import simulate
 
 SPEED_KMH = 100.0
 SPEEDS_KMH = (80.0, 100.0, 120.0)
@@ -49,6 +44,8 @@ N_SAVE = 4096
 RTOL, ATOL = 1e-6, 1e-12  # crossing()'s defaults
 LADDER = (1e-3, 1e-4, 1e-5, 1e-6, 1e-7)
 CHASSIS_OFFSETS = (3.0, 1.0, -1.0, -3.0)  # chassis k holds middle magnet 2k+1 (model docstring)
+
+STUDY = study.Study("bench_transrapid", paper="transrapid", kind="benchmark", order=10)
 
 
 class NumpyModel:
@@ -136,20 +133,16 @@ def girder_error(ys, ref, ng):
     return float(max(errs))
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--out", type=Path, default=Path("results/bench_transrapid"))
+def add_arguments(ap):
+    """The baseline's horizons (``--smoke``: one timed pass, no batch, short baseline horizons,
+    for tests)."""
     ap.add_argument("--t-sub", type=float, default=0.8, help="baseline timing horizon [s]")
     ap.add_argument("--t-acc", type=float, default=0.4, help="accuracy horizon [s]")
-    ap.add_argument(
-        "--smoke",
-        action="store_true",
-        help="one timed pass, no batch, short baseline horizons (tests)",
-    )
-    args = ap.parse_args(argv)
+
+
+def run(args) -> dict:
     if args.smoke:
         args.t_sub, args.t_acc = 0.1, 0.08
-    args.out.mkdir(parents=True, exist_ok=True)
     from scipy.integrate import solve_ivp
 
     p = tv.Params.transrapid()
@@ -261,7 +254,6 @@ def main(argv=None):
         "machine": platform.machine(),
         "jax_version": jax.__version__,
     }
-    (args.out / "summary.json").write_text(json.dumps(s, indent=2))
     print(f"Transrapid pass at {SPEED_KMH:g} km/h ({t_pass:.2f} s simulated, {n_steps} steps):")
     runs_txt = ", ".join(f"{r:.2f}" for r in runs)
     print(f"  ours: {pass_s:.2f} s per pass after compilation (runs {runs_txt} s), compile "
@@ -281,6 +273,31 @@ def main(argv=None):
     )
     print(f"  wrote {args.out / 'summary.json'}")
     return s
+
+
+def headline(s: dict) -> list[study.Row]:
+    """The pass time after compilation (against the paper's "a few minutes") and the speed-up."""
+    return [
+        study.check(
+            "one 100 km/h pass after compilation",
+            f"{s['pass_s']:.2f} s (compile {s['compile_s']:.1f} s)",
+            s["pass_s"] < 5.0,
+            "< 5 s",
+            paper="MATLAB/SIMULINK: a few minutes",
+            note="a benchmark on this machine, not a result of the paper's model",
+        ),
+        study.ours_only(
+            "against solve_ivp at matched accuracy",
+            s["speedup_vs_solve_ivp"],
+            "Ã—",
+            paper="solve_ivp",
+        ),
+    ]
+
+
+def main(argv=None):
+    return study.main(STUDY, run, headline=headline, doc=__doc__, add_arguments=add_arguments,
+                      argv=argv)  # fmt: skip
 
 
 if __name__ == "__main__":
