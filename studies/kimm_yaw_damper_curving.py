@@ -30,23 +30,17 @@ Writes ``kimm_yaw_acceleration.png``, ``kimm_lateral_gap.png`` and ``summary.jso
 
 from __future__ import annotations
 
-import argparse
-import json
 import time
-from pathlib import Path
 
+import diffrax
+import equinox as eqx
 import jax
+import jax.numpy as jnp
+import numpy as np
 
-jax.config.update("jax_enable_x64", True)
-
-import diffrax  # noqa: E402
-import equinox as eqx  # noqa: E402
-import jax.numpy as jnp  # noqa: E402
-import numpy as np  # noqa: E402
-
-from maglev_jax import plotting, tune  # noqa: E402
-from maglev_jax.guideway import geometry as ge  # noqa: E402
-from maglev_jax.models import intercar_curving as ic  # noqa: E402
+from maglev_jax import plotting, study, tune
+from maglev_jax.guideway import geometry as ge
+from maglev_jax.models import intercar_curving as ic
 
 CURVES = ("R60", "R180")
 RADII = {"R60": 60.0, "R180": 180.0}
@@ -57,6 +51,9 @@ F_BOUNDS = (1e3, 3e4)  # N
 TOL, TOL_CHECK = (1e-7, 1e-8), (1e-9, 1e-11)  # (rtol, atol) of the runs and of the re-simulation
 TUNE_START = (1e5, 1e4)  # a milder damper [N·s/m, N] than the preset: where the tuning starts
 TUNE_STEPS, TUNE_ROUNDS, TUNE_TOL = 15, 4, 1e-5  # per outer round; augmented-Lagrangian rounds
+
+STUDY = study.Study("kimm_yaw_damper_curving", paper="kimm", kind="reproduction", order=11,
+                    args=("--no-progress",))  # fmt: skip
 
 
 class Damper(eqx.Module):
@@ -149,15 +146,15 @@ def peak_positions(out, als) -> dict:
     return res
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--out", type=Path, default=Path("results/kimm_yaw_damper_curving"))
-    ap.add_argument("--smoke", action="store_true", help="coarse saves, short tuning (tests)")
+def add_arguments(ap):
+    """The tuning's gap limit and ``--no-progress`` (``--smoke``: coarse saves, a short tuning,
+    for tests)."""
     ap.add_argument("--gap-limit-mm", type=float, default=None,
                     help="tuning limit on the lateral gap (default: 1.10 x undamped)")  # fmt: skip
     ap.add_argument("--no-progress", action="store_true")
-    args = ap.parse_args(argv)
-    args.out.mkdir(parents=True, exist_ok=True)
+
+
+def run(args) -> dict:
     n_save = 301 if args.smoke else 1201
     steps, rounds = (2, 1) if args.smoke else (TUNE_STEPS, TUNE_ROUNDS)
     t_start = time.perf_counter()
@@ -206,11 +203,15 @@ def main(argv=None):
     loss0, gapval0, dloss0, dgap0 = (np.asarray(v) for v in first)
     rel_step = 1e-3
     fd = np.zeros((2, 2))  # rows: loss, gap; columns: c, F_max
+
+    def values(i, x):
+        """(loss, smooth max gap) with theta[i] = x."""
+        out = values_and_grads(theta0.at[i].set(x))
+        return np.array([float(out[0]), float(out[1])])
+
     for i in range(2):
-        h = rel_step * float(theta0[i])
-        e = jnp.zeros(2).at[i].set(h)
-        plus, minus = values_and_grads(theta0 + e), values_and_grads(theta0 - e)
-        fd[:, i] = [(float(plus[j]) - float(minus[j])) / (2 * h) for j in (0, 1)]
+        fd[:, i] = study.central_difference(lambda x, i=i: values(i, x), float(theta0[i]),
+                                            rel_step)  # fmt: skip
     jac0 = np.stack([dloss0, dgap0])
     grad_rel_err = float(np.max(np.abs(jac0 - fd) / np.maximum(np.abs(fd), 1e-300)))
 
@@ -332,7 +333,6 @@ def main(argv=None):
         },
     }
     s["details"]["total_time_s"] = time.perf_counter() - t_start
-    (args.out / "summary.json").write_text(json.dumps(s, indent=2))
     paths = plot(args.out, als, out_off, out_on, out_tuned, gap_limit_mm)
 
     print("KIMM two-car EMS train through the test curves, inter-car yaw damper")
@@ -374,6 +374,69 @@ def main(argv=None):
           f"{1e3 * ic.GAP_LIMIT:.1f})")  # fmt: skip
     print(f"  wrote {', '.join(str(x) for x in paths)} and {args.out / 'summary.json'}")
     return s
+
+
+def headline(s: dict) -> list[study.Row]:
+    """Per curve, the damper's effect on yaw and lateral acceleration and on the gap; then the
+    gradient check and the tuned damper."""
+    rows = []
+    for curve in ("R60", "R180"):
+        pk, rm = s["peak_yaw_acc"][curve], s["rms_yaw_acc"][curve]
+        la, gap = s["rms_lateral_acc"][curve], s["max_lateral_gap_mm"][curve]
+        cut = 1 - pk["with_damper"] / pk["without_damper"]
+        limit = s["details"]["contact_limit_mm"]
+        rows += [
+            study.holds(
+                f"{curve}: the damper lowers the peak yaw acceleration",
+                "clearly",
+                f"{pk['without_damper']:.3g} → {pk['with_damper']:.3g} rad/s² (−{cut:.0%})",
+                cut >= 0.1,
+                "clearly: ≥ 10 % lower",
+                note="the preset damper (3e5 N·s/m, 20 kN) is assumed: the paper gives its "
+                "curve only as a figure",
+            ),
+            study.holds(
+                f"{curve}: the damper lowers the RMS yaw acceleration",
+                "lower",
+                f"{rm['without_damper']:.3g} → {rm['with_damper']:.3g} rad/s²",
+                rm["with_damper"] < rm["without_damper"],
+                "lower",
+            ),
+            study.holds(
+                f"{curve}: RMS lateral acceleration lower with the damper",
+                "markedly lower",
+                f"{la['without_damper']:.3g} → {la['with_damper']:.3g} m/s² "
+                f"({la['with_damper'] / la['without_damper'] - 1:+.1%})",
+                la["with_damper"] < 0.9 * la["without_damper"],
+                "≥ 10 % lower",
+            ),
+            study.holds(
+                f"{curve}: lateral gap of the bogie next to the damper, with and without it",
+                "within the allowable range",
+                f"{gap['without_damper']:.3g} / {gap['with_damper']:.3g} mm",
+                0.0 <= max(gap["with_damper"], gap["without_damper"]) <= limit,
+                f"both ≤ the {limit:g} mm contact limit",
+            ),
+        ]
+    t = s["tuned_damper"]
+    g = t["gradient_check"]
+    rows += [
+        study.check(
+            "tuning loss gradient against finite differences",
+            f"max rel. error {g['max_relative_error']:.1e}",
+            g["max_relative_error"] < 1e-3,
+            "< 1e-3",
+        ),
+        study.check(
+            "tuned damper re-simulated within the gap limit",
+            f"c {t['damper_c']:.3g} N·s/m, F_max {t['damper_force_max']:.3g} N; max gap "
+            f"{t['resimulated']['max_lateral_gap_any_bogie_mm']:.2f} mm ≤ {t['gap_limit_mm']:.2f}",
+            t["resimulated"]["within_gap_limit"],
+            "re-simulated",
+            paper="(our tuning)",
+        ),
+    ]
+    return rows
 
 
 def mark_changes(ax, al):
@@ -430,6 +493,11 @@ def plot(out_dir, als, out_off, out_on, out_tuned, gap_limit_mm):
     fig.tight_layout()
     p2 = plotting.save(fig, out_dir / "kimm_lateral_gap.png")
     return p1, p2
+
+
+def main(argv=None):
+    return study.main(STUDY, run, headline=headline, doc=__doc__, add_arguments=add_arguments,
+                      argv=argv)  # fmt: skip
 
 
 if __name__ == "__main__":

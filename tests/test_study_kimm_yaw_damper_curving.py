@@ -1,21 +1,21 @@
-"""The KIMM inter-car yaw damper study in smoke mode: both curves with and without the damper,
-the tuning loss's gradient against central finite differences, the constrained tuning and its
-re-simulation, the summary's shape and the figures."""
-
-from pathlib import Path
+"""studies/kimm_yaw_damper_curving.py (PAPERS.md §4) in smoke mode: both curves with and
+without the damper, the tuning loss's gradient against central finite differences, the
+constrained tuning and its re-simulation, the summary's shape and the figures; and its headline
+rows on a hand-made summary."""
 
 import numpy as np
 from study_loader import load_study
 
-STUDIES = Path(__file__).resolve().parents[1] / "studies"
+from maglev_jax import study
 
 
-def load(name):
-    return load_study(name)
+def load():
+    return load_study("kimm_yaw_damper_curving")
 
 
 def test_kimm_yaw_damper_smoke(tmp_path):
-    s = load("kimm_yaw_damper_curving").main(["--smoke", "--out", str(tmp_path), "--no-progress"])
+    mod = load()
+    s = mod.main(["--smoke", "--out", str(tmp_path), "--no-progress"])
     for png in ("kimm_yaw_acceleration.png", "kimm_lateral_gap.png"):
         assert (tmp_path / png).stat().st_size > 30_000
     assert (tmp_path / "summary.json").exists()
@@ -48,3 +48,44 @@ def test_kimm_yaw_damper_smoke(tmp_path):
     np.testing.assert_allclose(rs["loss"], td["loss_end"], rtol=1e-4)
     assert rs["within_gap_limit"] and td["gap_limit_mm"] <= 13.5
     assert 1e4 <= td["damper_c"] <= 3e6 and 1e3 <= td["damper_force_max"] <= 3e4
+    rows = mod.headline(s)
+    assert len(rows) == 10 and all(r.kind in study.KINDS for r in rows)
+
+
+def _summary():
+    def pair(without, with_):
+        return {"without_damper": without, "with_damper": with_}
+
+    curve = {
+        "peak_yaw_acc": pair(0.5, 0.3),
+        "rms_yaw_acc": pair(0.1, 0.08),
+        "rms_lateral_acc": pair(0.3, 0.2),
+        "max_lateral_gap_mm": pair(6.0, 6.3),
+    }
+    s = {k: {"R60": dict(v), "R180": dict(v)} for k, v in curve.items()}
+    s["details"] = {"contact_limit_mm": 13.5}
+    s["tuned_damper"] = {
+        "damper_c": 4.2e5,
+        "damper_force_max": 2.5e4,
+        "gap_limit_mm": 7.0,
+        "gradient_check": {"max_relative_error": 3e-6},
+        "resimulated": {"max_lateral_gap_any_bogie_mm": 6.9, "within_gap_limit": True},
+    }
+    return s
+
+
+def test_kimm_rows():
+    """Four reproduced rows per curve (the paper's statements on the damper's effect), then the
+    gradient check and the re-simulated tuning as own checks."""
+    mod = load()
+    s = _summary()
+    rows = mod.headline(s)
+    assert [r.kind for r in rows] == [study.REPRODUCED] * 8 + [study.OWN_CHECK] * 2
+    assert all(r.agrees for r in rows)
+    assert rows[0].ours == "0.5 → 0.3 rad/s² (−40%)"
+    s["peak_yaw_acc"]["R180"]["with_damper"] = 0.48  # only 4 % lower: not "clearly"
+    s["max_lateral_gap_mm"]["R60"]["with_damper"] = 14.0  # beyond the contact limit
+    by = {r.quantity: r for r in mod.headline(s)}
+    assert not by["R180: the damper lowers the peak yaw acceleration"].agrees
+    assert not by["R60: lateral gap of the bogie next to the damper, with and without it"].agrees
+    assert study.tally(rows)["reproduced"] == 8
