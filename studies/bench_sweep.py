@@ -27,28 +27,24 @@ Writes ``summary.json`` to ``--out`` (default ``results/bench_sweep/``).
 
 from __future__ import annotations
 
-import argparse
-import json
 import os
 import platform
 import time
-from pathlib import Path
 
 import jax
+import jax.numpy as jnp
+import numpy as np
 
-jax.config.update("jax_enable_x64", True)
-
-import jax.numpy as jnp  # noqa: E402
-import numpy as np  # noqa: E402
-
-from maglev_jax import guideway, lti  # noqa: E402
-from maglev_jax.models import heave2dof  # noqa: E402
-from maglev_jax.simulate import simulate  # noqa: E402
-from maglev_jax.sweep import sweep  # noqa: E402
+from maglev_jax import guideway, lti, study
+from maglev_jax.models import heave2dof
+from maglev_jax.simulate import simulate
+from maglev_jax.sweep import sweep
 
 SIGMA, MODULE_LENGTH, PAD_LENGTH, DX = 3e-3, 15.0, 3.6, 0.05
 RTOL_NONLINEAR, ATOL_NONLINEAR = 1e-6, 1e-10  # ours (b): diffrax defaults for this study
 LADDER = (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9)
+
+STUDY = study.Study("bench_sweep", paper="tools", kind="benchmark", order=13)
 
 
 class Setup:
@@ -221,9 +217,8 @@ def bench(kind, setup, params, speeds, seeds, args):
     }
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--out", type=Path, default=Path("results/bench_sweep"))
+def add_arguments(ap):
+    """The batch's sizes and the baseline's cases (``--smoke``: tiny sizes, for tests)."""
     ap.add_argument("--n-speeds", type=int, default=64)
     ap.add_argument("--n-seeds", type=int, default=32)
     ap.add_argument("--t-end", type=float, default=20.0)
@@ -232,13 +227,13 @@ def main(argv=None):
     ap.add_argument("--chunk-size", type=int, default=256)
     ap.add_argument("--accuracy-cases", type=int, default=3)
     ap.add_argument("--baseline-cases", type=int, default=12)
-    ap.add_argument("--smoke", action="store_true", help="tiny sizes (for tests)")
     ap.add_argument("--no-progress", action="store_true")
-    args = ap.parse_args(argv)
+
+
+def run(args) -> dict:
     if args.smoke:
         args.n_speeds, args.n_seeds, args.t_end, args.t_settle = 4, 2, 2.0, 0.5
         args.accuracy_cases, args.baseline_cases, args.chunk_size = 2, 2, 8
-    args.out.mkdir(parents=True, exist_ok=True)
 
     speeds = np.linspace(5.0, 45.0, args.n_speeds)
     seeds = np.arange(args.n_seeds)
@@ -282,7 +277,6 @@ def main(argv=None):
         "machine": platform.machine(),
         "jax_version": jax.__version__,
     }
-    (args.out / "summary.json").write_text(json.dumps(summary, indent=2))
     print(
         f"time-domain batch: {speeds.size} speeds × {seeds.size} seeds × {args.t_end:g} s "
         f"at {1 / args.dt:g} Hz ({jax.device_count()} device(s))"
@@ -296,6 +290,29 @@ def main(argv=None):
             f"-> {r['speedup']:.0f}x"
         )
     return summary
+
+
+def headline(s: dict) -> list[study.Row]:
+    """The batches' speed-ups over a solve_ivp loop at matched accuracy."""
+    return [
+        study.ours_only(
+            "linear time-domain batch vs solve_ivp",
+            s["speedup_linear"],
+            "×",
+            paper="solve_ivp loop",
+        ),
+        study.ours_only(
+            "nonlinear time-domain batch vs solve_ivp",
+            s["speedup_nonlinear"],
+            "×",
+            paper="solve_ivp loop",
+        ),
+    ]
+
+
+def main(argv=None):
+    return study.main(STUDY, run, headline=headline, doc=__doc__, add_arguments=add_arguments,
+                      argv=argv)  # fmt: skip
 
 
 if __name__ == "__main__":
