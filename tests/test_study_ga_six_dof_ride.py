@@ -1,13 +1,13 @@
-"""The six-dof ride study runs in smoke mode and reports consistent headline numbers."""
+"""studies/ga_six_dof_ride.py: its smoke run reports consistent headline numbers, and its
+headline rows (the secondary frequency and damping are calibrated)."""
 
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
 from study_loader import load_study
 
-STUDY = Path(__file__).resolve().parents[1] / "studies" / "ga_six_dof_ride.py"
+from maglev_jax import study
 
 
 @pytest.fixture(scope="module")
@@ -47,3 +47,24 @@ def test_headline_numbers(six_dof):
     # well inside the ISO 2631 1 h reduced-comfort boundaries (GA: "well below")
     assert s["iso_1h_reduced_comfort_margin"]["vertical"] > 1
     assert s["iso_1h_reduced_comfort_margin"]["lateral"] > 1
+
+
+def test_headline_rows_of_the_run(six_dof):
+    _, _, saved = six_dof
+    rows = load_study("ga_six_dof_ride").headline(saved)
+    assert len(rows) == 5 and all(r.kind in study.KINDS for r in rows)
+
+
+def test_six_dof_secondary_is_calibrated():
+    s = {
+        "secondary_frequencies_hz": {"bounce": 0.926},
+        "secondary_damping_ratio": {"bounce": 0.278},
+        "max_real_pole_1_s": -0.1,
+        "stable": True,
+        "ratio_6dof_vs_2dof": {"matched_total_1_80hz": 1.0},
+        "iso_1h_reduced_comfort_margin": {"vertical": 200.0, "lateral": 100.0},
+    }
+    rows = load_study("ga_six_dof_ride").headline(s)
+    assert [r.kind for r in rows[:2]] == [study.CALIBRATED] * 2
+    assert all(r.agrees for r in rows[:2]) and study.tally(rows)["reproduced"] == 1
+    assert all(r.note for r in rows if r.kind == study.CALIBRATED)
