@@ -44,7 +44,7 @@ SIGMA, MODULE_LENGTH, PAD_LENGTH, DX = 3e-3, 15.0, 3.6, 0.05
 RTOL_NONLINEAR, ATOL_NONLINEAR = 1e-6, 1e-10  # ours (b): diffrax defaults for this study
 LADDER = (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9)
 
-STUDY = study.Study("bench_sweep", paper="tools", kind="benchmark", order=13)
+STUDY = study.Study("bench_sweep", paper="tools", kind="benchmark", order=2)
 
 
 class Setup:

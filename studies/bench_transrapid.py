@@ -45,7 +45,7 @@ RTOL, ATOL = 1e-6, 1e-12  # crossing()'s defaults
 LADDER = (1e-3, 1e-4, 1e-5, 1e-6, 1e-7)
 CHASSIS_OFFSETS = (3.0, 1.0, -1.0, -3.0)  # chassis k holds middle magnet 2k+1 (model docstring)
 
-STUDY = study.Study("bench_transrapid", paper="transrapid", kind="benchmark", order=10)
+STUDY = study.Study("bench_transrapid", paper="transrapid", kind="benchmark", order=3)
 
 
 class NumpyModel:

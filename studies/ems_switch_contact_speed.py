@@ -42,7 +42,7 @@ TAU = 5e-4  # m, smooth-maximum temperature
 K_BOUNDS = (5e3, 3e5)
 C_BOUNDS = (2e2, 3e4)
 
-STUDY = study.Study("ems_switch_contact_speed", paper="ems_switch", kind="reproduction", order=7,
+STUDY = study.Study("ems_switch_contact_speed", paper="ems_switch", kind="reproduction", order=2,
                     args=("--no-progress",))  # fmt: skip
 
 

@@ -36,7 +36,7 @@ AMPLITUDE = 1e4  # N
 SETTLE_S = 3.0  # s of standing before the sweep
 PAPER = {"static_long_span_mm": -1.7, "vertical_gap_swing_mm": 1.2, "lateral_gap_swing_mm": 4.0}
 
-STUDY = study.Study("ems_switch_resonance", paper="ems_switch", kind="reproduction", order=6)
+STUDY = study.Study("ems_switch_resonance", paper="ems_switch", kind="reproduction", order=1)
 
 
 def coupled_modes(p: es.Params, drive: es.Drive, y) -> list[dict]:

@@ -52,7 +52,7 @@ TOL, TOL_CHECK = (1e-7, 1e-8), (1e-9, 1e-11)  # (rtol, atol) of the runs and of 
 TUNE_START = (1e5, 1e4)  # a milder damper [N·s/m, N] than the preset: where the tuning starts
 TUNE_STEPS, TUNE_ROUNDS, TUNE_TOL = 15, 4, 1e-5  # per outer round; augmented-Lagrangian rounds
 
-STUDY = study.Study("kimm_yaw_damper_curving", paper="kimm", kind="reproduction", order=11,
+STUDY = study.Study("kimm_yaw_damper_curving", paper="kimm", kind="reproduction", order=1,
                     args=("--no-progress",))  # fmt: skip
 
 

@@ -48,7 +48,7 @@ SMOKE_STIFFNESS_FACTORS = (0.5,)  # the paper's "softer spring" comparison, in s
 KEYS = ("force", "torque", "pitch", "heave")
 
 STUDY = study.Study("transrapid_girder_transfer", paper="transrapid", kind="reproduction",
-                    order=8)  # fmt: skip
+                    order=1)  # fmt: skip
 
 
 def with_bearing(p, k_factor, d_factor):

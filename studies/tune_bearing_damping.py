@@ -50,7 +50,7 @@ STUDY = study.Study(
     "tune_bearing_damping",
     paper="transrapid",
     kind="tuning",
-    order=9,
+    order=2,
     smoke_by_default="the full tuning takes about 8 min on 2 cores (two smoke steps check "
     "that it runs and that its gradient matches finite differences)",
 )
