@@ -109,8 +109,8 @@ class Row:
 
     @property
     def verdict(self) -> str:
-        """"yes"/"no" (reproduced), "fits"/"misses" (calibrated), "pass"/"fail" (own check) or
-        "—", with the tolerance."""
+        """The verdict with its tolerance: "yes"/"no" (reproduced), "fits"/"misses"
+        (calibrated), "pass"/"fail" (own check) or "—"."""
         if self.agrees is None:
             return "—"
         yes, no = _WORDS[self.kind]
@@ -329,8 +329,12 @@ def to_json(x: Any) -> Any:
 def _parser(study: Study, doc: str | None, add_arguments) -> argparse.ArgumentParser:
     first = (doc or study.name).strip().split("\n\n")[0]
     ap = argparse.ArgumentParser(description=first)
-    ap.add_argument("--out", type=Path, default=Path("results") / study.name,
-                    help="folder for the figures and summary.json (default: results/NAME)")
+    ap.add_argument(
+        "--out",
+        type=Path,
+        default=Path("results") / study.name,
+        help="folder for the figures and summary.json (default: results/NAME)",
+    )
     ap.add_argument("--smoke", action="store_true", help="small and quick (for the tests)")
     if add_arguments is not None:
         add_arguments(ap)
