@@ -1,39 +1,28 @@
-"""The EMS switch studies in smoke mode: case 1 levitation through the long span's resonances,
-case 2 contact speed, its gradient against finite differences, and the tuning."""
-
-from pathlib import Path
+"""studies/ems_switch_resonance.py (EMS switch paper case 1, PAPERS.md §5): levitation through
+the long span's resonances in smoke mode, the coupled linearisation against a time-domain dwell,
+and its headline rows on a hand-made summary."""
 
 import numpy as np
-import pytest
 from study_loader import load_study
 
-STUDIES = Path(__file__).resolve().parents[1] / "studies"
+from maglev_jax import study
 
 
-def load(name):
-    return load_study(name)
+def load():
+    return load_study("ems_switch_resonance")
 
 
 def test_resonance_smoke(tmp_path):
-    s = load("ems_switch_resonance").main(["--smoke", "--out", str(tmp_path)])
+    mod = load()
+    s = mod.main(["--smoke", "--out", str(tmp_path)])
     assert (tmp_path / "ems_resonance.png").stat().st_size > 30_000
     assert s["levitation_holds"]
     assert -2.5 < s["static_long_span_mid_mm"] < -1.2  # paper: -1.7 mm
     assert s["modes"]["seg2_vertical_1"]["dynamic_amplitude_mm"] > 0.05
     assert s["modes"]["seg2_lateral_1"]["dynamic_amplitude_mm"] > 0.1
     assert 7.0 < s["vertical_gap_mm"]["min"] < 8.0 < s["vertical_gap_mm"]["max"] < 9.0
-
-
-@pytest.mark.slow  # about 85 s (three compiled 128-state crossings: batch, gradient, tuning)
-def test_contact_speed_smoke(tmp_path):
-    s = load("ems_switch_contact_speed").main(["--smoke", "--out", str(tmp_path), "--no-progress"])
-    assert (tmp_path / "ems_contact_speed.png").stat().st_size > 20_000
-    m = np.asarray(s["max_lateral_gap_mm"])
-    assert s["solver_ok"] and m[1] > m[0] > 3.0  # grows with speed
-    assert 14.0 <= s["contact_speed_kmh"] <= 22.0
-    g = s["gradient_at_20kmh"]
-    np.testing.assert_allclose(g["grad"]["c_air_y"], g["grad_fd"]["c_air_y"], rtol=0.05)
-    assert s["tuning"]["loss_end_mm"] < s["tuning"]["loss_start_mm"]
+    rows = mod.headline(s)
+    assert len(rows) == 8 and all(r.kind in study.KINDS for r in rows)
 
 
 def test_resonance_dwell_matches_coupled_linearisation():
@@ -47,7 +36,7 @@ def test_resonance_dwell_matches_coupled_linearisation():
     from maglev_jax.models import ems_switch as es
     from maglev_jax.simulate import simulate
 
-    mod = load("ems_switch_resonance")
+    mod = load()
     p = es.Params.korea_urban()
     still = es.Drive(front0=mod.FRONT, speed=0.0)
     settle = simulate(es.vector_field, es.initial_state(p, still), 3.0, args=(p, still),
@@ -69,3 +58,29 @@ def test_resonance_dwell_matches_coupled_linearisation():
     assert tr.ok
     np.testing.assert_allclose(amp, predicted, rtol=0.15)
     assert amp < 0.5 * mod.AMPLITUDE / (2 * zeta_bare * k)  # well below the bare resonance
+
+
+def test_ems_resonance_gap_swing_band_follows_the_paper():
+    mod = load()
+    s = {
+        "modes": {
+            "seg2_vertical_1": {
+                "dynamic_amplitude_mm": 0.64,
+                "coupled_damping_ratio": 0.06,
+                "bare_damping_ratio": 0.02,
+                "steady_resonance_coupled_mm": 0.62,
+            },
+            "seg2_lateral_1": {"dynamic_amplitude_mm": 1.7},
+        },
+        "static_long_span_mid_mm": -1.91,
+        "vertical_gap_mm": {"min": 7.6, "max": 8.4},
+        "vertical_gap_swing_mm_per_bogie": [0.1, 0.39],
+        "lateral_gap_swing_mm_per_bogie": [2.28],
+        "levitation_holds": True,
+    }
+    rows = {r.quantity: r for r in mod.headline(s)}
+    swing = rows["vertical gap swing about 8 mm (largest bogie)"]
+    assert swing.agrees is False and "1.1–1.3 mm" in swing.how  # ±0.39 mm is not ±1.2 mm
+    s["vertical_gap_swing_mm_per_bogie"] = [1.22]
+    rows = {r.quantity: r for r in mod.headline(s)}
+    assert rows["vertical gap swing about 8 mm (largest bogie)"].agrees
