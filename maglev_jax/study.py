@@ -80,7 +80,8 @@ class Row:
     """One headline result: the paper's value (text), ours (text), whether they agree by the
     stated tolerance (``None`` for a reported number), the tolerance (``how``), the row's kind
     and a note (required for calibrated rows: which parameter was fitted, and where that is
-    documented)."""
+    documented). Text only: no physical units of its own (each value's text carries its unit).
+    Source: the report conventions of docs/design-notes.md ("The main job")."""
 
     quantity: str
     paper: str
@@ -121,7 +122,9 @@ class Row:
 
 
 def fmt(x, digits=3) -> str:
-    """A number to ``digits`` significant digits, a bool as yes/no, anything else as ``str``."""
+    """A number to ``digits`` significant digits, a bool as yes/no, anything else as ``str``
+    (text: no physical units).
+    Source: the report conventions of docs/design-notes.md ("The main job")."""
     if isinstance(x, bool):
         return "yes" if x else "no"
     if isinstance(x, (int, float)):
@@ -132,7 +135,8 @@ def fmt(x, digits=3) -> str:
 
 
 def rel(quantity, paper, ours, tol, unit="", digits=3, *, kind=REPRODUCED, note="") -> Row:
-    """Agreement when |ours/paper − 1| ≤ ``tol`` [-]."""
+    """Agreement when |ours/paper − 1| ≤ ``tol`` [-].
+    Source: the report conventions of docs/design-notes.md ("The main job")."""
     d = ours / paper - 1.0
     u = f" {unit}" if unit else ""
     return Row(
@@ -150,7 +154,9 @@ def within(
     quantity, paper_text, ours, lo, hi, unit="", digits=3, *, basis="", kind=REPRODUCED, note=""
 ) -> Row:
     """Agreement when lo ≤ ours ≤ hi (the paper's value or statement as text); ``basis`` says
-    where the band comes from (it is printed with the band)."""
+    where the band comes from (it is printed with the band). ``lo``, ``hi`` and ``ours`` in the
+    quantity's unit ``unit``.
+    No physical units. Source: the report conventions of docs/design-notes.md ("The main job")."""
     u = f" {unit}" if unit else ""
     ok = ours is not None and math.isfinite(ours) and lo <= ours <= hi
     sep = " to " if lo < 0 else "–"  # "-1.8 to -1.6 mm", not "-1.8–-1.6 mm"
@@ -162,7 +168,8 @@ def within(
 def near(quantity, paper_text, value, step, ours, unit="", digits=3, **kw) -> Row:
     """Agreement within ± ``step`` of the paper's ``value``: one unit of the last digit the paper
     prints (the precision it states its number to; the step it rounds to where that is
-    coarser, e.g. 5 for "85 %")."""
+    coarser, e.g. 5 for "85 %"); ``value``, ``step`` and ``ours`` in the unit ``unit``.
+    No physical units. Source: the report conventions of docs/design-notes.md ("The main job")."""
     return within(
         quantity,
         paper_text,
@@ -178,24 +185,29 @@ def near(quantity, paper_text, value, step, ours, unit="", digits=3, **kw) -> Ro
 
 def holds(quantity, paper_text, ours_text, ok: bool, how="", *, kind=REPRODUCED, note="") -> Row:
     """A qualitative statement of the paper (or a check of ours) that our numbers satisfy or
-    not."""
+    not (text: no physical units).
+    Source: the report conventions of docs/design-notes.md ("The main job")."""
     return Row(quantity, paper_text, ours_text, bool(ok), how, kind, note)
 
 
 def check(quantity, ours_text, ok: bool, how="", *, paper="(our check)", note="") -> Row:
-    """An own check: pass or fail, never counted as agreement with a paper."""
+    """An own check: pass or fail, never counted as agreement with a paper (text only,
+    no physical units).
+    Source: the report conventions of docs/design-notes.md ("The main job")."""
     return Row(quantity, paper, ours_text, bool(ok), how, OWN_CHECK, note)
 
 
 def ours_only(quantity, ours, unit="", digits=3, paper="not given", note="") -> Row:
-    """A number of ours shown for information (no paper value, no test)."""
+    """A number of ours shown for information (no paper value, no test), in the unit ``unit``.
+    No physical units. Source: the report conventions of docs/design-notes.md ("The main job")."""
     u = f" {unit}" if unit else ""
     return Row(quantity, paper, f"{fmt(ours, digits)}{u}", None, kind=REPORTED, note=note)
 
 
 def tally(rows: Sequence[Row]) -> dict:
     """The headline numbers: reproduced rows that agree of all reproduced rows; the calibrated
-    rows (listed, not counted) and the own checks (passed of all)."""
+    rows (listed, not counted) and the own checks (passed of all); counts, no physical units.
+    Source: the report conventions of docs/design-notes.md ("The main job")."""
     reproduced = [r for r in rows if r.counted]
     checks = [r for r in rows if r.kind == OWN_CHECK and r.agrees is not None]
     return {
@@ -209,8 +221,8 @@ def tally(rows: Sequence[Row]) -> dict:
 
 
 def pearson(x, y) -> float:
-    """Pearson correlation coefficient of two equal-length sequences (nan if either is
-    constant)."""
+    """The correlation coefficient of two equal-length sequences (nan if either is constant);
+    dimensionless. Source: Pearson's product-moment definition."""
     n = len(x)
     mx, my = sum(x) / n, sum(y) / n
     sxy = sum((a - mx) * (b - my) for a, b in zip(x, y, strict=True))
@@ -220,7 +232,8 @@ def pearson(x, y) -> float:
 
 
 def monotonic(xs, increasing=True) -> bool:
-    """Whether ``xs`` rises (or falls) strictly from each value to the next."""
+    """Whether ``xs`` rises (or falls) strictly from each value to the next (no physical units).
+    Source: the report conventions of docs/design-notes.md ("The main job")."""
     pairs = list(zip(xs[:-1], xs[1:], strict=True))
     return all((b > a) if increasing else (b < a) for a, b in pairs)
 
@@ -232,7 +245,8 @@ def monotonic(xs, increasing=True) -> bool:
 def central_difference(f: Callable[[float], Any], x: float, rel_step: float = 1e-6) -> np.ndarray:
     r"""The central difference (f(x + h) − f(x − h)) / 2h with h = ``rel_step``·max(|x|, 1)
     (``f`` scalar → any array; the result in [f]/[x]). Truncation error O(h²); round-off
-    O(ε|f|/h), so a relative step near 1e-6 suits float64 functions of unit scale."""
+    O(ε|f|/h), so a relative step near 1e-6 suits float64 functions of unit scale. Source: the
+    central-difference formula (Nocedal & Wright, Numerical Optimization, 2nd ed., §8.1)."""
     if not (isinstance(rel_step, (int, float)) and 0 < rel_step < 1):
         raise ValueError(f"rel_step must be in (0, 1); got {rel_step!r}")
     h = rel_step * max(abs(float(x)), 1.0)
@@ -255,6 +269,7 @@ def gradient_check(
     ``jax.grad(loss)(params)``. Returns ``{path: {"autodiff", "central_fd", "rel_error"}}`` with
     rel_error = |ad − fd| / max(|fd|, tiny) [-]. Replaces leaves with ``equinox.tree_at``, so
     the loss must accept unvalidated parameters (it does under ``jax.grad`` anyway).
+    Source: the report conventions of docs/design-notes.md ("The main job").
     """
     import jax
 
@@ -286,6 +301,7 @@ class Study:
     ``smoke_by_default``: why the main job runs it in smoke mode (``None``: default mode);
     ``args``: extra command-line arguments the main job passes; ``timeout_s``: the main job's
     limit for it [s].
+    Source: the report conventions of docs/design-notes.md ("The main job").
     """
 
     name: str
@@ -305,7 +321,8 @@ class Study:
 def to_json(x: Any) -> Any:
     """``x`` with numpy/JAX arrays and scalars turned into Python lists and numbers and Paths
     into strings, recursively through dicts, lists and tuples (NaN stays NaN, as ``json``
-    writes it)."""
+    writes it); values keep their units.
+    No physical units."""
     if isinstance(x, dict):
         return {str(k): to_json(v) for k, v in x.items()}
     if isinstance(x, (list, tuple)):
@@ -342,7 +359,8 @@ def _parser(study: Study, doc: str | None, add_arguments) -> argparse.ArgumentPa
 
 
 def print_rows(rows: Sequence[Row]) -> None:
-    """The headline rows as a plain table on stdout."""
+    """The headline rows as a plain table on stdout.
+    No physical units. Source: the report conventions of docs/design-notes.md ("The main job")."""
     for r in rows:
         print(f"  [{r.kind}] {r.quantity}: paper {r.paper}; ours {r.ours} → {r.verdict}")
 
@@ -359,7 +377,9 @@ def main(
     """Run a study from its command line: float64 on, ``--out``/``--smoke``/own options parsed
     (``argv``: ``None`` reads ``sys.argv``), ``run(args)`` timed, its summary written to
     ``args.out / "summary.json"`` (with ``smoke`` and ``total_time_s`` [s] unless ``run`` set
-    them) and the headline rows printed. Returns the summary (as written)."""
+    them) and the headline rows printed. Returns the summary (as written). Source: the study
+    conventions of docs/ARCHITECTURE.md (``--smoke``, ``--out DIR``, ``summary.json``), with
+    argparse and json from the standard library."""
     import jax
 
     jax.config.update("jax_enable_x64", True)  # before run creates any array

@@ -182,5 +182,9 @@ STUDY_FILES = sorted(p.stem for p in (ROOT / "studies").glob("*.py"))
 def test_every_study_has_main_smoke_and_out(name):
     text = (ROOT / "studies" / f"{name}.py").read_text()
     assert re.search(r"^def main\(argv=None\)", text, re.M), f"{name}: no main(argv=None)"
-    assert '"--smoke"' in text and '"--out"' in text, f"{name}: needs --smoke and --out"
+    if name != "reproduce_all":  # the studies get --smoke and --out from the shared runner
+        assert re.search(r"^STUDY = study\.Study\(", text, re.M), f"{name}: no STUDY declaration"
+        assert re.search(r"study\.main\(\s*STUDY", text), f"{name}: not run by study.main"
+    else:
+        assert '"--smoke"' in text, f"{name}: needs --smoke"
     assert text.lstrip().startswith(('"""', 'r"""')), f"{name}: no module docstring"
