@@ -79,6 +79,7 @@ import numpy as np
 
 from maglev_jax._checks import as_float, check_choice, check_positive, is_concrete
 from maglev_jax._params import ParamModule
+from maglev_jax.constants import STANDARD_GRAVITY
 
 __all__ = [
     "DIRECTIONS",
@@ -341,7 +342,7 @@ def static_deflection(g: ModalGirders, x_load, forces, x_eval, direction: str) -
 # The load that compresses the Transrapid girder's bearings by 40 µm (PAPERS.md §3, "fully
 # loaded by the vehicle"): the middle section (60 t on eight magnet lengths, assumed, see
 # models.transrapid_vertical) fully covering a 9.3 m girder = three 7.5 t magnet loads [N].
-TRANSRAPID_FULL_LOAD = 3 * 7500.0 * 9.81
+TRANSRAPID_FULL_LOAD = 3 * 7500.0 * STANDARD_GRAVITY
 TRANSRAPID_COMPRESSION = 40e-6  # [m], PAPERS.md §3
 # pitch/heave frequency ratio of PAPERS.md §3 (100 Hz / 63 Hz) fixes the bearing offset a:
 # f_β/f_z = a/r_g with r_g = √(I/m) = ℓ/√12 for a uniform girder: a = 4.25 m (4.248 m exactly).
@@ -388,7 +389,7 @@ class RigidGirders(ParamModule):
     elastomer loss factor of 0.1)."""
     start: jax.Array = eqx.field(converter=as_float, default=0.0)
     """Position of the first dynamic girder's rear end (joint 0) [m] (assumed: 0)."""
-    gravity: jax.Array = eqx.field(converter=as_float, default=9.81)
+    gravity: jax.Array = eqx.field(converter=as_float, default=STANDARD_GRAVITY)
     """Gravitational acceleration g [m/s²] (standard)."""
     n_girders: int = eqx.field(static=True, default=3)
     """Number of dynamic girders [-] (PAPERS.md §3: at least three)."""

@@ -144,6 +144,7 @@ from .._checks import (
     is_concrete,
 )
 from .._params import ParamModule
+from ..constants import STANDARD_GRAVITY
 from ..control.propulsion import commanded_motion, lsm_thrust
 from ..guideway.contact import wheel_force
 from ..guideway.profiles import Profile, hermite_lookup, hermite_tangents
@@ -348,7 +349,7 @@ class Params(ParamModule):
             magnet_depth=0.3, pad_x=3.0, pad_length=3.6, rail_y=1.0, length=12.0, width=2.6,
             lsm_share=0.4, thrust_a=0.5e6, thrust_b=20000.0,
             wheel_gap=5e-3, k_wheel=1e8 / 4, c_wheel=1.3e6 / 4, wheel_width=1e-4,
-            cabin_point=(0.0, 0.0, 0.0), gravity=9.81,
+            cabin_point=(0.0, 0.0, 0.0), gravity=STANDARD_GRAVITY,
             halbach=halbach.HalbachParams.ga_urban_maglev(),
         )  # fmt: skip
         return cls(**{**values, **overrides})

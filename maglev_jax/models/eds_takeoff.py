@@ -38,6 +38,7 @@ import numpy as np
 from .. import lti
 from .._checks import as_float, check_positive, check_range, is_concrete
 from .._params import ParamModule
+from ..constants import STANDARD_GRAVITY
 from ..control.propulsion import commanded_motion, lsm_thrust
 from ..guideway.contact import wheel_force
 from ..magnets import halbach
@@ -108,7 +109,7 @@ class Params(ParamModule):
         our wheel contact: touching at 5 mm upper clearance, 1e8 N/m (1 mm static deflection),
         ζ ≈ 0.5 on the vehicle mass."""
         values = dict(
-            mass=16500.0, gravity=9.81, lsm_share=0.4, wheel_gap=5e-3, k_wheel=1e8,
+            mass=16500.0, gravity=STANDARD_GRAVITY, lsm_share=0.4, wheel_gap=5e-3, k_wheel=1e8,
             c_wheel=1.3e6, wheel_width=1e-4, a=0.5e6, b=0.0, accel=1.0, v_cruise=9.0,
             magnets=halbach.HalbachParams.ga_urban_maglev(),
         )  # fmt: skip

@@ -61,6 +61,7 @@ import numpy as np
 from .. import lti
 from .._checks import as_float, check_finite, check_positive
 from .._params import ParamModule
+from ..constants import STANDARD_GRAVITY
 from ..control import ems as ems_control
 from ..guideway import geometry, girders
 from ..magnets import ems
@@ -152,7 +153,7 @@ class Params(ParamModule):
             girders=girders.ModalGirders.korea_switch(long_lateral_2nd="corrected"),
             m_cabin=1.8e4, Ixx_cabin=3.1e5, Izz_cabin=2.2e5, m_bogie=2400.0, Izz_bogie=5.0e3,
             k_air_z=6.4e4, c_air_z=2.5e3, k_air_y=3.0e4, c_air_y=1.7e3, air_x=1.0, air_y=1.0,
-            cabin_height=1.0, magnet_half_spacing=0.65, gravity=9.81,
+            cabin_height=1.0, magnet_half_spacing=0.65, gravity=STANDARD_GRAVITY,
         )  # fmt: skip
         return cls(**{**values, **overrides})
 

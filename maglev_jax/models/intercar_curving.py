@@ -111,6 +111,7 @@ import numpy as np
 
 from .._checks import as_float, check_finite, check_positive, is_concrete
 from .._params import ParamModule
+from ..constants import STANDARD_GRAVITY
 from ..guideway import geometry
 from ..magnets import ems
 from ..simulate import Trajectory, simulate
@@ -205,7 +206,7 @@ class Params(ParamModule):
     """Lateral offset of each of the two longitudinal dampers from the centreline [m]
     (assumed 1.0)."""
     gravity: jax.Array = eqx.field(converter=as_float)
-    """Gravitational acceleration g [m/s²] (standard gravity, geometry.STANDARD_GRAVITY)."""
+    """Gravitational acceleration g [m/s²] (standard gravity, ``constants.STANDARD_GRAVITY``)."""
 
     def __check_init__(self):
         positive = ("m_car", "Ixx_car", "Izz_car", "m_bogie", "Izz_bogie", "car_pitch",
@@ -241,7 +242,7 @@ class Params(ParamModule):
             k_air_y=3.0e4, c_air_y=1.7e3, k_air_z=6.4e4, c_air_z=2.5e3, air_x=1.0, air_y=1.0,
             car_height=1.0, magnet_half_spacing=0.65,
             damper_c=3.0e5 if damper else 0.0, damper_force_max=2.0e4, damper_y=1.0,
-            gravity=geometry.STANDARD_GRAVITY,
+            gravity=STANDARD_GRAVITY,
         )  # fmt: skip
         values.update(overrides)
         return cls(**values)

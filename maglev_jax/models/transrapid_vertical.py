@@ -79,6 +79,7 @@ import numpy as np
 
 from .._checks import as_float, check_finite, check_positive, is_concrete
 from .._params import ParamModule
+from ..constants import STANDARD_GRAVITY
 from ..guideway import girders as gi
 from ..magnets import transrapid as mt
 from ..simulate import simulate
@@ -201,7 +202,7 @@ class Params(ParamModule):
         geometry of the force tables. Keyword overrides replace fields (e.g. ``girders=``)."""
         geometry = mt.MagnetGeometry.transrapid() if geometry is None else geometry
         tables = mt.build_tables(geometry)
-        m_carbody, m_chassis, m_magnet, g = 42e3, 2.5e3, 1.0e3, 9.81
+        m_carbody, m_chassis, m_magnet, g = 42e3, 2.5e3, 1.0e3, STANDARD_GRAVITY
         f_bar = (m_carbody + 4 * m_chassis + 8 * m_magnet) * g / 8
         f_car_hz, zeta_air = 0.8, 0.2
         k_air = m_carbody * (2 * np.pi * f_car_hz) ** 2 / 4
