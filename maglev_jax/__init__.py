@@ -8,11 +8,25 @@ JAX's global configuration.
 
 __version__ = "0.1.0"
 
-from . import control, guideway, losses, lti, magnets, models, plotting, ride, simulate, sweep, tune
+from . import (
+    control,
+    drives,
+    guideway,
+    losses,
+    lti,
+    magnets,
+    models,
+    plotting,
+    ride,
+    simulate,
+    sweep,
+    tune,
+)
 from .lti import StateSpace, freqresp
 
 __all__ = [
     "control",
+    "drives",
     "guideway",
     "losses",
     "lti",

@@ -92,7 +92,7 @@ def nonlinear_case(setup, params):
             heave2dof.vector_field,
             jnp.stack([r0, r0, rd0, rd0]),
             setup.t_end,
-            args=(params, road),
+            args=(params, None, road),
             saveat=ts,
             outputs=heave2dof.outputs,
             rtol=RTOL_NONLINEAR,

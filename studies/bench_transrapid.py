@@ -158,7 +158,7 @@ def main(argv=None):
     t_pass = float((x_end - x_start) / v) + 0.3  # crossing()'s settling time included
 
     def one(speed):
-        tr = tv.cross(p, speed, n_save=N_SAVE, throw=False)
+        tr = tv.run(p, tv.crossing(p, speed), n_save=N_SAVE, throw=False)
         return tr.ys, tr.outputs, tr.stats["num_steps"], tr.ok
 
     # ours: compile apart, then the compiled pass (best of three after a warm-up)
@@ -195,12 +195,12 @@ def main(argv=None):
 
     # the numpy model agrees with the JAX vector field
     npm = NumpyModel(p, v, x_start)
-    drive = tv.Drive(speed=v, x0=x_start)
+    drive = tv.crossing(p, v)
     rng = np.random.default_rng(0)
     rhs_diff = 0.0
     for t in (0.3, 1.1, 2.0, 3.0):
         y = rng.normal(size=24) * np.r_[[1e-4] * 6, [1e-5, 1e-6] * 3, [1e-3] * 6, [1e-3, 1e-4] * 3]
-        ref = np.asarray(tv.vector_field(t, jnp.asarray(y), (p, drive)))
+        ref = np.asarray(tv.vector_field(t, jnp.asarray(y), (p, drive, None)))
         rhs_diff = max(rhs_diff, float(np.max(np.abs(npm.rhs(t, y) - ref) / np.max(np.abs(ref)))))
 
     # matched accuracy over [0, t_acc]
@@ -208,7 +208,7 @@ def main(argv=None):
     ts_acc = np.linspace(0.0, args.t_acc, 801)
     ref = solve_ivp(npm.rhs, (0.0, args.t_acc), y0, method="DOP853", t_eval=ts_acc, rtol=1e-10,
                     atol=1e-16).y.T  # fmt: skip
-    ours_acc = simulate(tv.vector_field, jnp.zeros(24), args.t_acc, args=(p, drive),
+    ours_acc = simulate(tv.vector_field, jnp.zeros(24), args.t_acc, args=(p, drive, None),
                         saveat=ts_acc, rtol=RTOL, atol=ATOL, max_steps=200_000)  # fmt: skip
     e_ours = girder_error(np.asarray(ours_acc.ys), ref, 3)
     ladder = {}

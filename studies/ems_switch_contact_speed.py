@@ -68,7 +68,7 @@ def sweep_speeds(p, speeds_kmh, n_save):
     """Max |lateral gap change| [m] per speed, every speed in one vmapped call."""
 
     def one(v):
-        tr = es.cross(p, v / 3.6, n_save=n_save, throw=False)
+        tr = es.run(p, es.crossing(v / 3.6), n_save=n_save, throw=False)
         return (
             jnp.max(jnp.abs(tr.outputs["lateral_gap_change"])),
             tr.ok,
@@ -110,7 +110,8 @@ def gradients(p, n_save, fd_names=("k_air_y", "c_air_y", "K_z", "K_g")):
             c_air_y=theta[1],
             controller=p.controller.replace(K_z=theta[2], K_g=theta[3]),
         )
-        return smooth_max_lateral(es.cross(q, TUNE_SPEED_KMH / 3.6, n_save=n_save, throw=False))
+        tr = es.run(q, es.crossing(TUNE_SPEED_KMH / 3.6), n_save=n_save, throw=False)
+        return smooth_max_lateral(tr)
 
     theta0 = jnp.stack([p.k_air_y, p.c_air_y, p.controller.K_z, p.controller.K_g])
     t0 = time.perf_counter()
@@ -136,7 +137,8 @@ def gradients(p, n_save, fd_names=("k_air_y", "c_air_y", "K_z", "K_g")):
 def run_tuning(p, n_save, steps, progress):
     def loss(s):
         return smooth_max_lateral(
-            es.cross(with_springs(p, s), TUNE_SPEED_KMH / 3.6, n_save=n_save, throw=False)
+            es.run(with_springs(p, s), es.crossing(TUNE_SPEED_KMH / 3.6), n_save=n_save,
+                   throw=False)  # fmt: skip
         )
 
     t0 = time.perf_counter()

@@ -32,7 +32,7 @@ import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402
 from jax.flatten_util import ravel_pytree  # noqa: E402
 
-from maglev_jax import plotting  # noqa: E402
+from maglev_jax import drives, plotting  # noqa: E402
 from maglev_jax.guideway import girders  # noqa: E402
 from maglev_jax.models import ems_switch as es  # noqa: E402
 from maglev_jax.simulate import simulate  # noqa: E402
@@ -43,7 +43,7 @@ SETTLE_S = 3.0  # s of standing before the sweep
 PAPER = {"static_long_span_mm": -1.7, "vertical_gap_swing_mm": 1.2, "lateral_gap_swing_mm": 4.0}
 
 
-def coupled_modes(p: es.Params, drive: es.Drive, y) -> list[dict]:
+def coupled_modes(p: es.Params, drive: drives.ConstantSpeed, y) -> list[dict]:
     """Each girder mode's frequency [Hz] and damping ratio in the coupled vehicle–switch
     linearisation about the standing state ``y`` (``jax.jacfwd`` of the vector field, numpy
     eigenvalues): the eigenpair whose girder motion lies ≥ 90 % in that mode and that has the
@@ -51,7 +51,7 @@ def coupled_modes(p: es.Params, drive: es.Drive, y) -> list[dict]:
     differ from the bare-girder ``girders.natural_frequencies_hz`` and Table 6 damping."""
     flat, unravel = ravel_pytree(y)
     a = np.asarray(jax.jacfwd(lambda v: ravel_pytree(
-        es.vector_field(0.0, unravel(v), (p, drive)))[0])(flat))  # fmt: skip
+        es.vector_field(0.0, unravel(v), (p, drive, None)))[0])(flat))  # fmt: skip
     lam, vec = np.linalg.eig(a)
     n = len(p.girders.names)
     zero = jax.tree.map(jnp.zeros_like, y)
@@ -85,19 +85,18 @@ def main(argv=None):
     t1 = (f1 - f0) / rate
     n_save = int(min(40001, max(2001, 400 * t1)))
     p = es.Params.korea_urban()
-    drive = es.Drive(front0=FRONT, speed=0.0, shaker_amplitude=AMPLITUDE, shaker_f0_hz=f0,
-                     shaker_rate_hz_s=rate)  # fmt: skip
-    still = es.Drive(front0=FRONT, speed=0.0)
+    drive, shaker = drives.Standing(FRONT), es.Shaker(amplitude=AMPLITUDE, f0_hz=f0, rate_hz_s=rate)
+    still = drives.Standing(FRONT)
     t_start = time.perf_counter()
     # settle the standing vehicle first (the cabins span the knees: their air springs take a
     # static lateral set), then sweep from the settled state
-    settle = simulate(es.vector_field, es.initial_state(p, still), SETTLE_S, args=(p, still),
+    settle = simulate(es.vector_field, es.initial_state(p, still), SETTLE_S, args=(p, still, None),
                       n_save=2, outputs=es.outputs, rtol=1e-6, atol=1e-9, throw=False)  # fmt: skip
     y0 = jax.tree.map(lambda a: a[-1], settle.ys)
     ref = {k: np.asarray(v[-1]) for k, v in settle.outputs.items()}
     q_static = np.asarray(y0["q"])
-    tr = simulate(es.vector_field, y0, t1, args=(p, drive), n_save=n_save, outputs=es.outputs,
-                  rtol=1e-6, atol=1e-9, max_steps=2_000_000, throw=False,
+    tr = simulate(es.vector_field, y0, t1, args=(p, drive, shaker), n_save=n_save,
+                  outputs=es.outputs, rtol=1e-6, atol=1e-9, max_steps=2_000_000, throw=False,
                   event=es.contact_margin)  # fmt: skip
     jax.block_until_ready(tr.ys)
     t_sim = time.perf_counter() - t_start

@@ -43,7 +43,7 @@ import diffrax  # noqa: E402
 import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402
 
-from maglev_jax import guideway, plotting, ride  # noqa: E402
+from maglev_jax import drives, guideway, plotting, ride  # noqa: E402
 from maglev_jax.models import eds_rigid6dof as six  # noqa: E402
 from maglev_jax.models import heave2dof  # noqa: E402
 
@@ -137,8 +137,9 @@ def make_runner(params, t_end):
         gw = six.Guideway.seen_by_pads(
             params, rail(kl, SIGMA), rail(kr, SIGMA), rail(ka, ALIGN_SIGMA)
         )
-        traj = six.cruise(params, gw, SPEED, t_end, saveat=ts, throw=False, solver=SOLVER,
-                          rtol=RTOL, atol=1e-10, max_steps=max_steps)  # fmt: skip
+        drive = drives.ConstantSpeed(SPEED, start=six.start_on(params, gw))
+        traj = six.run(params, drive, gw, t1=t_end, saveat=ts, throw=False, solver=SOLVER,
+                       rtol=RTOL, atol=1e-10, max_steps=max_steps)  # fmt: skip
         out = {k: traj.outputs[k] for k in OUTPUTS}
         out["gap"] = traj.outputs["gap"]
         out["lsm_offset"] = traj.outputs["lsm_offset"]

@@ -29,7 +29,7 @@ jax.config.update("jax_enable_x64", True)
 import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402
 
-from maglev_jax import plotting  # noqa: E402
+from maglev_jax import drives, plotting  # noqa: E402
 from maglev_jax.models import eds_takeoff as et  # noqa: E402
 from maglev_jax.simulate import simulate  # noqa: E402
 
@@ -46,7 +46,7 @@ def run_takeoff(n_save):
     for b in B_VALUES:
         p = et.Params.ga_urban_maglev(b=b)
         t0 = time.perf_counter()
-        tr = et.takeoff(p, t1=T_END, n_save=n_save)
+        tr = et.run(p, drives.TakeOff(), t1=T_END, n_save=n_save)
         tr.ys.block_until_ready()
         elapsed = time.perf_counter() - t0
         o = {k: np.asarray(v) for k, v in tr.outputs.items()}

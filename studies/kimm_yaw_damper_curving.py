@@ -44,7 +44,7 @@ import equinox as eqx  # noqa: E402
 import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402
 
-from maglev_jax import plotting, tune  # noqa: E402
+from maglev_jax import drives, plotting, tune  # noqa: E402
 from maglev_jax.guideway import geometry as ge  # noqa: E402
 from maglev_jax.models import intercar_curving as ic  # noqa: E402
 
@@ -83,8 +83,8 @@ def make_evaluate(p, stacked, speeds, n_save, adjoint=None):
     speeds, (rtol, atol)) -> {name: (2, n_save, ...)} (compiled once; tolerances are traced)."""
 
     def one(d, al, v, tol):
-        tr = ic.run(with_damper(p, d), al, v, n_save=n_save, rtol=tol[0], atol=tol[1],
-                    throw=False, adjoint=adjoint)  # fmt: skip
+        tr = ic.run(with_damper(p, d), drives.ConstantSpeed(v), al, n_save=n_save, rtol=tol[0],
+                    atol=tol[1], throw=False, adjoint=adjoint)  # fmt: skip
         out = dict(tr.outputs)
         out["ok"] = tr.ok
         return out

@@ -77,7 +77,7 @@ def batched_speeds(p, speeds_kmh):
     """The passes at every speed in one vmapped call; numpy outputs."""
 
     def one(v):
-        tr = tv.cross(p, v, n_save=N_SAVE, throw=False)
+        tr = tv.run(p, tv.crossing(p, v), n_save=N_SAVE, throw=False)
         keep = ("foundation_force", "foundation_torque", "girder_pitch", "girder_heave", "position")
         return tr.ts, {k: tr.outputs[k] for k in keep}, tr.ok, tr.stats["num_steps"]
 
@@ -94,7 +94,7 @@ def bearing_sweep(p, designs, speed):
 
     def one(kf, df):
         q = with_bearing(p, kf, df)
-        tr = tv.cross(q, speed, n_save=N_SAVE, throw=False)
+        tr = tv.run(q, tv.crossing(q, speed), n_save=N_SAVE, throw=False)
         amps = tv.vibration_amplitudes(q, tr, speed)
         x = tr.outputs["foundation_torque"][:, 0]
         X = jnp.fft.rfft(x - jnp.mean(x))

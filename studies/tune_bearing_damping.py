@@ -60,7 +60,7 @@ def with_girders(p, g):
 def measure(p, speed):
     """J = RMS_pole(F)/F0 + RMS_pole(M)/M0 [-] of one pass at ``speed`` [m/s]."""
     F0, M0 = tv.reference_loads(p)
-    tr = tv.cross(p, speed, n_save=N_SAVE, throw=False)
+    tr = tv.run(p, tv.crossing(p, speed), n_save=N_SAVE, throw=False)
     a = tv.vibration_amplitudes(p, tr, speed)
     return a["force_pole"] / F0 + a["torque_pole"] / M0
 
@@ -146,7 +146,7 @@ def verify(p, tuned_girders, speeds_kmh):
     def one(k, d, v):
         g = p.girders.replace(bearing_stiffness=k, bearing_damping=d)
         q = with_girders(p, g)
-        tr = tv.cross(q, v, n_save=N_SAVE, throw=False)
+        tr = tv.run(q, tv.crossing(q, v), n_save=N_SAVE, throw=False)
         F0, M0 = tv.reference_loads(q)
         a = tv.vibration_amplitudes(q, tr, v)
         return (a["force_pole"] / F0 + a["torque_pole"] / M0, a["force_pole"] / F0,

@@ -1,5 +1,9 @@
-"""Vehicle/guideway models, one module per model (ARCHITECTURE.md)."""
+"""Vehicle/guideway models, one module per model (ARCHITECTURE.md), all on one contract
+(docs/contract.md): ``Params`` with presets, ``KIND``, and either ``state_space(params)`` or
+``vector_field``/``outputs`` on ``Args(params, drive, excitation)`` with ``initial_state`` and
+``run``."""
 
+from ..drives import Args
 from . import (
     active_heave,
     eds_rigid6dof,
@@ -11,6 +15,7 @@ from . import (
 )
 
 __all__ = [
+    "Args",
     "active_heave",
     "eds_rigid6dof",
     "eds_takeoff",

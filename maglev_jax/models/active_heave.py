@@ -42,6 +42,7 @@ from ..control.lqr import lqr
 
 __all__ = [
     "Params",
+    "KIND",
     "STATES",
     "INPUTS",
     "OUTPUTS",
@@ -57,6 +58,8 @@ __all__ = [
     "guideway_step",
 ]
 
+#: The model contract (docs/contract.md): linear only (:func:`state_space`).
+KIND = "linear"
 STATES = ("gap", "carbody_disp_rel", "truck_vel", "carbody_vel", "pressure")
 INPUTS = ("u", "guideway_velocity")
 OUTPUTS = (

@@ -87,10 +87,13 @@ frame's CG, magnet/LSM plane 0.3 m below it; cabin centre at the car body's CG.
 
 Excitation, arguments
 ---------------------
-``args = (params, command, guideway)``: :class:`Params`; a :class:`Command` (cruise at constant
-speed, or the take-off acceleration of ``control.propulsion.commanded_motion``); a :class:`Guideway`
-(left/right rail elevation profiles and an optional alignment profile, looked up by
-interpolation at each point's position x_f + x_i) or ``None`` for a level, straight guideway.
+``args = drives.Args(params, drive, guideway)`` (the model contract, docs/contract.md):
+:class:`Params`; the LSM's commanded motion, a :class:`maglev_jax.drives.ConstantSpeed` (cruise)
+or :class:`~maglev_jax.drives.TakeOff` (``control.propulsion.commanded_motion``), whose
+``start`` is the commanded position of the frame's centre of gravity at t = 0 (in a cruise the
+frame lags it by drag/a); a :class:`Guideway` (left/right rail elevation profiles and an
+optional alignment profile, looked up by interpolation at each point's position x_f + x_i) or
+``None`` for a level, straight guideway. :func:`run` simulates it.
 :meth:`Guideway.seen_by_pads` averages the rails over half a pad (each force point stands for half
 a pad; the paper's pad-averaging reading, GA eq. 7) and the alignment over a pad length.
 
@@ -98,8 +101,8 @@ Validity and errors
 -------------------
 Concrete bad input raises ``ValueError`` naming the parameter: non-positive masses, inertias,
 stiffnesses, negative dampings (``Params``), a pad layout that does not fit the vehicle
-(``pad_x``/``pad_length``/``rail_y``/secondary corners), a non-positive commanded speed
-(``Command``), a state whose gaps leave the force law's range [0, 2(h − d_tr)] = [0, 50 mm] or
+(``pad_x``/``pad_length``/``rail_y``/secondary corners), a negative commanded speed
+(the drive), a state whose gaps leave the force law's range [0, 2(h − d_tr)] = [0, 50 mm] or
 whose LSM offset exceeds the fits' range (``y``), an infeasible equilibrium (``v``). Inside a
 solver (traced values) nothing can be raised: where any gap or LSM offset leaves its range (the
 arrays touch the track) the vector field returns NaN, the adaptive step cannot pass, and the solve
@@ -116,7 +119,8 @@ mode is damped, max Re λ = −0.139 1/s (the whole vehicle yawing on the LSM gu
 coupling to the car body's pitch (CG 1.2 m above the traction links, vertical dampers): with
 ``carbody_height`` = 0.01 m it grows, Re λ = +0.004 1/s — the surge–heave Hurwitz instability of
 GA §5.2, too slow to see in a take-off ("no growth instabilities are observed", GA §5.4).
-Take-off (:func:`takeoff`, 1 m/s² to 9 m/s) lifts off the wheels at 2.93 s (GA: about 2.9 s).
+Take-off (:func:`run` with ``drives.TakeOff()``, 1 m/s² to 9 m/s) lifts off the wheels at
+2.93 s (GA: about 2.9 s).
 
 Two-dof equivalence: under the same profile on both rails the cabin's vertical acceleration is
 the two-dof heave model's (``heave2dof`` with m1 = m_f, m2 = m_c, k1 =
@@ -134,7 +138,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .. import lti
+from .. import drives, lti
 from .._checks import (
     as_float,
     check_choice,
@@ -145,14 +149,15 @@ from .._checks import (
 )
 from .._params import ParamModule
 from ..constants import STANDARD_GRAVITY
-from ..control.propulsion import commanded_motion, lsm_thrust
+from ..control.propulsion import lsm_thrust
 from ..guideway.contact import wheel_force
 from ..guideway.profiles import Profile, hermite_lookup, hermite_tangents
 from ..magnets import halbach
 
 __all__ = [
     "Params",
-    "Command",
+    "KIND",
+    "OUTPUTS",
     "Guideway",
     "box_inertia",
     "vector_field",
@@ -166,8 +171,8 @@ __all__ = [
     "rail_responses",
     "point_positions",
     "initial_state",
-    "cruise",
-    "takeoff",
+    "start_on",
+    "run",
     "rest_on_wheels",
     "STATES",
     "PADS",
@@ -176,6 +181,8 @@ __all__ = [
     "LINEAR_OUTPUTS",
 ]
 
+#: The model contract (docs/contract.md).
+KIND = "time_domain"
 _DOFS = ("x", "y", "z", "roll", "pitch", "yaw")
 STATES = (
     tuple(f"frame_{d}" for d in _DOFS)
@@ -368,55 +375,8 @@ def _check_vector3(name, x):
 
 
 # --------------------------------------------------------------------------------------------
-# Excitation: command and guideway
+# Excitation: guideway
 # --------------------------------------------------------------------------------------------
-
-
-class Command(ParamModule):
-    r"""The LSM's commanded motion (GA eq. 21): ``mode="cruise"``: x_des = x_start + V t,
-    v_des = V; ``mode="takeoff"``: x_start plus ``control.propulsion.commanded_motion(t, accel,
-    v_cruise)`` (from rest at ``accel`` to ``v_cruise``, kink at v_cruise/accel).
-
-    ``v_cruise`` [m/s] and ``accel`` [m/s²] must be > 0 (``ValueError`` naming them when
-    concrete; the vehicle only runs forward). Build with :meth:`cruise_at` / :meth:`take_off`.
-    """
-
-    v_cruise: jax.Array = eqx.field(converter=as_float)
-    """Cruise speed V, or the take-off's final speed [m/s]."""
-    accel: jax.Array = eqx.field(converter=as_float)
-    """Take-off acceleration [m/s²] (unused in cruise)."""
-    x_start: jax.Array = eqx.field(converter=as_float)
-    """Commanded position at t = 0 [m]."""
-    mode: str = eqx.field(static=True, default="cruise")
-    """``"cruise"`` or ``"takeoff"`` (static structure)."""
-
-    def __check_init__(self):
-        check_choice("mode", self.mode, ("cruise", "takeoff"))
-        check_positive("v_cruise", self.v_cruise, unit="m/s (the commanded speed, forward)")
-        check_positive("accel", self.accel, unit="m/s^2")
-        check_finite("x_start", self.x_start)
-
-    @classmethod
-    def cruise_at(cls, v, x_start=0.0) -> Command:
-        """Cruise at ``v`` [m/s] from ``x_start`` [m] at t = 0."""
-        return cls(v_cruise=v, accel=1.0, x_start=x_start, mode="cruise")
-
-    @classmethod
-    def take_off(cls, accel=1.0, v_cruise=9.0, x_start=0.0) -> Command:
-        """Accelerate from rest at ``accel`` [m/s²] to ``v_cruise`` [m/s] (GA: 1 and 9)."""
-        return cls(v_cruise=v_cruise, accel=accel, x_start=x_start, mode="takeoff")
-
-    @property
-    def jump_time(self):
-        """The command's kink [s] (pass to ``simulate(jump_ts=...)``; ``None`` in cruise)."""
-        return None if self.mode == "cruise" else self.v_cruise / self.accel
-
-    def __call__(self, t):
-        """``(x_des, v_des)`` at time ``t`` [s]."""
-        if self.mode == "cruise":
-            return self.x_start + self.v_cruise * t, self.v_cruise + 0.0 * t
-        x_des, v_des = commanded_motion(t, self.accel, self.v_cruise)
-        return self.x_start + x_des, v_des
 
 
 class Guideway(eqx.Module):
@@ -675,16 +635,7 @@ def _check_state(params, gap, offset):
 
 
 def _unpack(args):
-    if not (isinstance(args, tuple) and len(args) == 3):
-        raise TypeError("args must be (params, command, guideway) with guideway None when level")
-    params, command, guideway = args
-    if not isinstance(params, Params):
-        raise TypeError(f"args[0] must be eds_rigid6dof.Params; got {type(params).__name__}")
-    if not isinstance(command, Command):
-        raise TypeError(f"args[1] must be eds_rigid6dof.Command; got {type(command).__name__}")
-    if guideway is not None and not isinstance(guideway, Guideway):
-        raise TypeError(f"args[2] must be a Guideway or None; got {type(guideway).__name__}")
-    return params, command, guideway
+    return drives.check_args(args, "eds_rigid6dof", Params, excitation=(Guideway, None))
 
 
 def _check_y(y):
@@ -701,15 +652,24 @@ def _rhs(t, y, params, command, inputs):
 
 def vector_field(t, y, args):
     r"""dy/dt for diffrax at time t [s]; ``y`` = ``STATES`` (24,) [m, rad, m/s, rad/s],
-    ``args = (params, command, guideway)``
-    (module docstring). Returns NaN where a gap or LSM offset leaves its force law's range (the
-    solve then fails: check ``Trajectory.ok``); for a concrete ``y`` that raises ``ValueError``
-    naming ``y`` instead."""
+    ``args = drives.Args(params, drive, guideway)`` (a 3-tuple is converted; else
+    ``TypeError``; module docstring). Returns NaN where a gap or LSM offset leaves its force
+    law's range (the solve then fails: check ``Trajectory.ok``); for a concrete ``y`` that
+    raises ``ValueError`` naming ``y`` instead."""
     params, command, guideway = _unpack(args)
     y = _check_y(y)
     inputs = _guideway_inputs(t, y, params, guideway)
     dy, f = _rhs(t, y, params, command, inputs)
     return jnp.where(_valid(params, f), dy, jnp.nan)
+
+
+#: Keys of :func:`outputs`.
+OUTPUTS = (
+    "cabin_vert_acc", "cabin_lat_acc", "cabin_lat_acc_inertial", "cabin_long_acc",
+    "carbody_heave", "carbody_pitch", "carbody_roll", "carbody_sway", "carbody_yaw",
+    "frame_heave", "frame_pitch", "frame_roll", "frame_sway", "frame_yaw",
+    "speed", "surge_error", "gap", "lsm_offset", "lift", "drag", "thrust", "wheel",
+)  # fmt: skip
 
 
 def _outputs_from(t, y, params, command, inputs):
@@ -757,7 +717,8 @@ def outputs(t, y, args) -> dict:
     - ``gap`` (8,) [m] in ``POINTS`` order, ``lsm_offset`` (2,) [m];
     - totals [N]: ``lift`` (Halbach), ``drag``, ``thrust``, ``wheel``.
 
-    Source: the force laws of the module docstring (GA eqs. 9–12, 21; PAPERS.md §1b–1d).
+    ``args`` as :func:`vector_field`. Source: the force laws of the module docstring (GA
+    eqs. 9–12, 21; PAPERS.md §1b–1d).
     """
     params, command, guideway = _unpack(args)
     y = _check_y(y)
@@ -812,7 +773,7 @@ def _closed_form_equilibrium(params, v, x_start=0.0):
 
 def equilibrium(params: Params, v, x_start=0.0) -> jax.Array:
     r"""The levitated steady cruise at ``v`` [m/s] over a level guideway: the state at t = 0 for
-    ``Command.cruise_at(v, x_start)``.
+    the drive ``drives.ConstantSpeed(v, start=x_start)``.
 
     Closed form (the layout is symmetric): all eight points at the gap where the Halbach lift
     carries (1 − lsm_share)·M·g (``halbach.equilibrium_gap``; the LSM carries the rest), both
@@ -842,7 +803,7 @@ def _carbody_matrices(params):
     """Car-body mass, stiffness and damping matrices (6 × 6, dofs x, y, z, roll, pitch, yaw)
     on the secondary with the frame held at its design position (jacfwd of the model's forces)."""
     p = params
-    cmd = Command.cruise_at(1.0)
+    cmd = drives.ConstantSpeed(1.0)
     inputs = _flat_inputs(jnp.result_type(float))
     z = jnp.zeros(6, dtype=jnp.result_type(float))
     q0 = jnp.zeros(24, dtype=z.dtype)
@@ -948,7 +909,7 @@ def linearize(params: Params, v) -> lti.StateSpace:
     (Jacobian) expansion of the model of PAPERS.md §1d (module docstring).
     """
     y0 = equilibrium(params, v)
-    A, B, C, D = _jacobians(params, y0, Command.cruise_at(v))
+    A, B, C, D = _jacobians(params, y0, drives.ConstantSpeed(v))
     return lti.StateSpace(A, B, C, D, inputs=INPUTS, outputs=LINEAR_OUTPUTS, states=STATES)
 
 
@@ -1033,14 +994,8 @@ def _extent(params):
     return -reach, reach
 
 
-def initial_state(params: Params, v, guideway=None, x_start=0.0) -> jax.Array:
-    r"""The cruise :func:`equilibrium` at ``v`` [m/s] riding the local level of ``guideway`` at
-    ``x_start`` [m]: both bodies displaced rigidly (no secondary deflection) by the heave, roll
-    and pitch of the least-squares plane through the eight point elevations, and by the sway and
-    yaw that centre the two LSM points on the alignment; the rates those give at speed v. Starts
-    a rough-guideway run without the transient of a vehicle placed level on an uneven guideway.
-    ``guideway=None``: the level equilibrium. Returns y (24,) [m, rad, m/s, rad/s]. Source:
-    assumed — our start-up choice (a least-squares rigid fit), not from the paper."""
+def _cruise_state(params: Params, v, guideway, x_start) -> jax.Array:
+    """The cruise equilibrium riding the local level of ``guideway`` (:func:`initial_state`)."""
     y = equilibrium(params, v, x_start)
     if guideway is None:
         return y
@@ -1063,66 +1018,116 @@ def initial_state(params: Params, v, guideway=None, x_start=0.0) -> jax.Array:
     return y + jnp.concatenate([rigid(r, a), rigid(r_dot, a_dot)])
 
 
-def cruise(params: Params, guideway, v, t1, *, x_start=None, n_save=None, saveat=None,
-           **kwargs):  # fmt: skip
-    r"""Simulate cruising at ``v`` [m/s] for ``t1`` [s] from the equilibrium riding the local
-    level of the guideway (:func:`initial_state`; ``simulate`` with :func:`vector_field`,
-    :func:`outputs`).
+def _rests(drive) -> bool:
+    """True for a drive that starts from rest (a take-off, or standing)."""
+    if isinstance(drive, drives.TakeOff):
+        return True
+    return is_concrete(drive.speed) and float(drive.speed) == 0.0
 
-    ``guideway``: a :class:`Guideway` or ``None`` (level). ``x_start`` [m]: where the vehicle's
-    centre is at t = 0 (default: the first position with every point on every profile). The
-    profiles must cover every point from x_start to x_start + V·t1 (``ValueError`` naming
-    ``t1`` otherwise, when concrete). Keyword arguments go to ``simulate`` (defaults
-    rtol = 1e-7, atol = 1e-10, max_steps = 100 000; ``throw`` as there). Integrated with diffrax
-    (:func:`maglev_jax.simulate.simulate`); the six-dof model of GA §5.3 (PAPERS.md §1d)."""
-    _check_speed(v)
-    check_positive("t1", t1, unit="s")
+
+def initial_state(params: Params, drive, excitation=None, *, drop=1e-3) -> jax.Array:
+    r"""The state at t = 0 for ``drive`` over the guideway ``excitation`` (a :class:`Guideway`
+    or ``None``): y (24,) [m, rad, m/s, rad/s].
+
+    - A cruise (``drives.ConstantSpeed`` at V > 0): the cruise :func:`equilibrium` at V riding
+      the local level of the guideway at ``drive.start`` [m]: both bodies displaced rigidly (no
+      secondary deflection) by the heave, roll and pitch of the least-squares plane through the
+      eight point elevations, and by the sway and yaw that centre the two LSM points on the
+      alignment; the rates those give at speed V. Starts a rough-guideway run without the
+      transient of a vehicle placed level on an uneven guideway (``None``: the level
+      equilibrium). Source: assumed — our start-up choice (a least-squares rigid fit).
+    - A take-off (``drives.TakeOff``) or standing: :func:`rest_on_wheels` (``drop`` [m]) at
+      ``drive.start``.
+    """
+    _, drive, guideway = _unpack((params, drive, excitation))
+    if _rests(drive):
+        return rest_on_wheels(params, drop, x=drive.start)
+    _check_speed(drive.speed)
+    return _cruise_state(params, drive.speed, guideway, drive.start)
+
+
+def start_on(params: Params, guideway: Guideway) -> float:
+    """The first commanded start position [m] (``drive.start``) with every force and LSM point
+    on every profile of ``guideway`` (5 cm inside its start): the start of a cruise over the
+    whole of a guideway. ``ValueError`` for a traced pad layout."""
     extent = _extent(params)
-    if guideway is not None:
-        if extent is None and x_start is None:
-            raise ValueError("x_start must be given when the pad layout is traced")
-        lo, hi = extent if extent is not None else (0.0, 0.0)
-        g_lo, g_hi = guideway.span()
-        x0 = g_lo - lo + 0.05 if x_start is None else x_start
-        if extent is not None and is_concrete((x0, v, t1)):
-            x_end = float(x0) + float(v) * float(t1) + hi + 0.05
-            if float(x0) + lo < g_lo - 1e-9 or x_end > g_hi:
-                raise ValueError(
-                    f"t1: the force points run over x in [{float(x0) + lo!r}, {x_end!r}] m but "
-                    f"the guideway profiles cover [{g_lo!r}, {g_hi!r}] m (lengthen the profiles, "
-                    "or shorten t1)"
-                )
-    else:
-        x0 = 0.0 if x_start is None else x_start
-    from ..simulate import simulate
-
-    kw = dict(rtol=1e-7, atol=1e-10, max_steps=100_000)
-    kw.update(kwargs)
-    command = Command.cruise_at(v, x0)
-    y0 = initial_state(params, v, guideway, x0)
-    return simulate(vector_field, y0, t1, args=(params, command, guideway), n_save=n_save,
-                    saveat=saveat, outputs=outputs, **kw)  # fmt: skip
+    if extent is None:
+        raise ValueError("start_on: the pad layout (pad_x, pad_length) must be concrete")
+    return guideway.span()[0] - extent[0] + 0.05
 
 
-def rest_on_wheels(params: Params, drop=1e-3) -> jax.Array:
-    """At rest, ``drop`` [m] above the wheels' contact, both bodies level (GA §5.3: "dropped
-    slightly onto the wheels at time zero"): y (24,) [m, rad, m/s, rad/s]."""
+def _check_cover(params, guideway, x0, v, t1):
+    """ValueError naming ``t1`` where the points run off the profiles (concrete values)."""
+    extent = _extent(params)
+    if extent is None or not is_concrete((x0, v, t1)):
+        return
+    lo, hi = extent
+    g_lo, g_hi = guideway.span()
+    x_end = float(x0) + float(v) * float(t1) + hi + 0.05
+    if float(x0) + lo < g_lo - 1e-9 or x_end > g_hi:
+        raise ValueError(
+            f"t1: the force points run over x in [{float(x0) + lo!r}, {x_end!r}] m but "
+            f"the guideway profiles cover [{g_lo!r}, {g_hi!r}] m (lengthen the profiles, "
+            "or shorten t1)"
+        )
+
+
+def rest_on_wheels(params: Params, drop=1e-3, *, x=0.0) -> jax.Array:
+    """At rest, ``drop`` [m] above the wheels' contact, both bodies level at ``x`` [m] along
+    the track (GA §5.3: "dropped slightly onto the wheels at time zero"): y (24,) [m, rad, m/s,
+    rad/s]."""
     check_positive("drop", drop, allow_zero=True, unit="m")
     z = params.wheel_gap - params.halbach.centred_gap + drop
-    return jnp.zeros(24, dtype=jnp.result_type(float)).at[2].set(z).at[8].set(z)
+    y = jnp.zeros(24, dtype=jnp.result_type(float)).at[2].set(z).at[8].set(z)
+    return y.at[0].add(x).at[6].add(x)
 
 
-def takeoff(params: Params, t1=8.0, *, accel=1.0, v_cruise=9.0, drop=1e-3, guideway=None,
-            n_save=801, **kwargs):  # fmt: skip
-    r"""Simulate the take-off (GA §5.3–5.4): from rest on the wheels (``drop`` [m] above them),
-    the LSM commanded to accelerate at ``accel`` [m/s²] to ``v_cruise`` [m/s] for ``t1`` [s];
-    the command's kink is a jump time. Keyword arguments go to ``simulate`` (defaults
-    rtol = 1e-7, atol = 1e-10, Tsit5)."""
+#: The take-off's natural horizon [s] (GA Fig. 6: lift-off at about 2.9 s, cruise by 9 s).
+TAKEOFF_T1 = 8.0
+
+
+def run(params: Params, drive, excitation=None, *, t1=None, n_save: int = 801, drop=1e-3,
+        **simulate_kwargs):  # fmt: skip
+    r"""Simulate the six-dof vehicle along ``drive`` over the guideway ``excitation`` (a
+    :class:`Guideway` or ``None``: level) from :func:`initial_state` (``simulate`` with
+    :func:`vector_field`, :func:`outputs`; GA §5.3–5.4, PAPERS.md §1d).
+
+    - A cruise (``drives.ConstantSpeed`` at V > 0) starts at the equilibrium riding the local
+      level of the guideway at ``drive.start`` (:func:`start_on` gives the first start on the
+      profiles). ``t1=None``: to the end of the profiles (a ``ValueError`` on a level guideway,
+      which has no end). The profiles must cover every point from drive.start to
+      drive.start + V·t1 (``ValueError`` naming ``t1`` otherwise, when concrete). Defaults
+      rtol = 1e-7, atol = 1e-10, max_steps = 100 000.
+    - A take-off (``drives.TakeOff``, e.g. GA's 1 m/s² to 9 m/s) starts at rest on the wheels
+      (``drop`` [m] above them); ``t1=None`` is 8 s; max_steps = 200 000.
+
+    ``n_save`` equally spaced saves (or ``saveat=`` times); ``drive.jump_times`` (the
+    take-off's kink) go to ``jump_ts``. Keyword arguments go to ``simulate`` (``throw`` as
+    there).
+    """
     from ..simulate import simulate
 
-    command = Command.take_off(accel, v_cruise)
-    kw = dict(rtol=1e-7, atol=1e-10, max_steps=200_000, jump_ts=jnp.atleast_1d(command.jump_time))
-    kw.update(kwargs)
-    return simulate(vector_field, rest_on_wheels(params, drop), t1,
-                    args=(params, command, guideway), n_save=n_save, outputs=outputs,
-                    **kw)  # fmt: skip
+    args = _unpack((params, drive, excitation))
+    guideway = args.excitation
+    rests = _rests(drive)
+    if t1 is None:
+        if rests:
+            t1 = TAKEOFF_T1
+        elif guideway is None:
+            raise ValueError("t1 must be given for a cruise over a level guideway (no end)")
+        else:
+            extent = _extent(params)
+            t1 = (guideway.span()[1] - extent[1] - 0.05 - drive.start) / drive.speed
+    check_positive("t1", t1, unit="s")
+    if not rests:
+        _check_speed(drive.speed)
+        if guideway is not None:
+            _check_cover(params, guideway, drive.start, drive.speed, t1)
+    kw = dict(rtol=1e-7, atol=1e-10, max_steps=200_000 if rests else 100_000)
+    if drive.jump_times:
+        kw["jump_ts"] = jnp.atleast_1d(jnp.stack(drive.jump_times))
+    kw.update(simulate_kwargs)
+    if "saveat" in kw:
+        n_save = None
+    y0 = initial_state(params, drive, guideway, drop=drop)
+    return simulate(vector_field, y0, t1, args=args, n_save=n_save, outputs=outputs, **kw)

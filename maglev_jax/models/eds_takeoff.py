@@ -19,13 +19,19 @@ Forces on the vehicle:
 - LSM lift: the attraction of the LSM's iron teeth carries ``lsm_share`` (40 %) of the weight at
   zero lateral offset, F_LSM = lsm_share·M·g (the curve fit ``halbach.lsm_lift`` is its change
   with lateral offset, zero here: the surge–heave model has no lateral motion).
-- LSM thrust, GA eq. 21: F_m = a (x_des − x) + b (v_des − v), the command accelerating at
-  ``accel`` from rest to ``v_cruise`` and cruising (``control.propulsion.commanded_motion``).
+- LSM thrust, GA eq. 21: F_m = a (x_des − x) + b (v_des − v), (x_des, v_des) = ``drive(t)``:
+  a :class:`maglev_jax.drives.TakeOff` (from rest at ``accel`` to ``v_cruise``, then cruise:
+  the GA take-off, ``control.propulsion.commanded_motion`` shifted by ``start``) or a
+  :class:`~maglev_jax.drives.ConstantSpeed` (cruise).
 - Landing wheels: a unilateral contact below z_w (the z at which the wheels touch), modelled as
   a stiff spring–damper with a smooth positive part (``guideway.contact.wheel_force``), so
   diffrax integrates it with an adaptive step and gradients stay finite.
 
 State ``y = (x, v, z, ż)`` [m, m/s, m, m/s].
+
+The model contract (docs/contract.md): ``args = drives.Args(params, drive, None)``;
+``drive.start`` is the commanded position of the vehicle (its single point) at t = 0; no
+excitation. :func:`run` simulates it (the take-off ``drives.TakeOff()``: 15 s by default).
 """
 
 from __future__ import annotations
@@ -35,23 +41,25 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .. import lti
+from .. import drives, lti
 from .._checks import as_float, check_positive, check_range, is_concrete
 from .._params import ParamModule
 from ..constants import STANDARD_GRAVITY
-from ..control.propulsion import commanded_motion, lsm_thrust
+from ..control.propulsion import commanded_motion, lsm_thrust  # noqa: F401 - re-exported
 from ..guideway.contact import wheel_force
 from ..magnets import halbach
 from ..simulate import Trajectory, simulate
 
 __all__ = [
     "Params",
+    "KIND",
     "STATES",
+    "OUTPUTS",
     "vector_field",
     "outputs",
     "initial_state",
     "levitated_gap",
-    "takeoff",
+    "run",
     "liftoff_time",
     "energy_balance",
     "hurwitz",
@@ -59,7 +67,11 @@ __all__ = [
     "cruise_vector_field",
 ]
 
+#: The model contract (docs/contract.md).
+KIND = "time_domain"
 STATES = ("x", "vx", "z", "vz")
+#: Keys of :func:`outputs`.
+OUTPUTS = ("x", "z", "vx", "ax", "vz", "thrust", "drag", "lift", "lsm_lift", "wheel", "gap")
 
 
 class Params(ParamModule):
@@ -85,16 +97,12 @@ class Params(ParamModule):
     """LSM position gain of eq. 21 [N/m] (0.5e6)."""
     b: jax.Array = eqx.field(converter=as_float)
     """LSM motor damping of eq. 21 [N·s/m] (0 or 20 000)."""
-    accel: jax.Array = eqx.field(converter=as_float)
-    """Commanded acceleration [m/s²] (1)."""
-    v_cruise: jax.Array = eqx.field(converter=as_float)
-    """Commanded cruise speed [m/s] (9)."""
     magnets: halbach.HalbachParams
     """Nested structure: the Halbach force law (:class:`~maglev_jax.magnets.halbach.HalbachParams`,
     whole-vehicle footprint; units on its fields)."""
 
     def __check_init__(self):
-        for name in ("mass", "gravity", "k_wheel", "wheel_width", "accel", "v_cruise"):
+        for name in ("mass", "gravity", "k_wheel", "wheel_width"):
             check_positive(name, getattr(self, name))
         for name in ("c_wheel", "a", "b"):
             check_positive(name, getattr(self, name), allow_zero=True)
@@ -105,21 +113,26 @@ class Params(ParamModule):
 
     @classmethod
     def ga_urban_maglev(cls, **overrides) -> Params:
-        """GA values (M = 16 500 kg, LSM share 40 %, a = 0.5e6 N/m, b = 0, 1 m/s² to 9 m/s) and
-        our wheel contact: touching at 5 mm upper clearance, 1e8 N/m (1 mm static deflection),
+        """GA values (M = 16 500 kg, LSM share 40 %, a = 0.5e6 N/m, b = 0; the GA command, 1 m/s²
+        to 9 m/s, is the drive ``drives.TakeOff()``) and our wheel contact: touching at 5 mm upper
+        clearance, 1e8 N/m (1 mm static deflection),
         ζ ≈ 0.5 on the vehicle mass."""
         values = dict(
             mass=16500.0, gravity=STANDARD_GRAVITY, lsm_share=0.4, wheel_gap=5e-3, k_wheel=1e8,
-            c_wheel=1.3e6, wheel_width=1e-4, a=0.5e6, b=0.0, accel=1.0, v_cruise=9.0,
+            c_wheel=1.3e6, wheel_width=1e-4, a=0.5e6, b=0.0,
             magnets=halbach.HalbachParams.ga_urban_maglev(),
         )  # fmt: skip
         return cls(**{**values, **overrides})
 
 
-def _forces(t, y, p: Params):
+def _args(args) -> drives.Args:
+    return drives.check_args(args, "eds_takeoff", Params)
+
+
+def _forces(t, y, p: Params, drive):
     x, v, z, vz = y[0], y[1], y[2], y[3]
     gap = p.magnets.centred_gap + z
-    x_des, v_des = commanded_motion(t, p.accel, p.v_cruise)
+    x_des, v_des = drive(t)
     thrust = lsm_thrust(x, v, x_des, v_des, p.a, p.b)
     drag = halbach.drag(p.magnets, gap, v)
     lift = halbach.lift(p.magnets, gap, v)
@@ -129,36 +142,56 @@ def _forces(t, y, p: Params):
             "gap": gap}  # fmt: skip
 
 
-def vector_field(t, y, args: Params):
-    """dy/dt for y = (x [m], vx [m/s], z [m], vz [m/s]) at time t [s], ``args`` the
-    :class:`Params`: the surge and heave equations of the module docstring (Halbach lift/drag of
-    GA eqs. 9–10, LSM thrust of GA eq. 21, PAPERS.md §1b–1c; wheel contact assumed)."""
-    f = _forces(t, y, args)
-    ax = (f["thrust"] - f["drag"]) / args.mass
-    az = (f["lift"] + f["lsm_lift"] + f["wheel"]) / args.mass - args.gravity
+def vector_field(t, y, args):
+    """dy/dt for y = (x [m], vx [m/s], z [m], vz [m/s]) at time t [s], ``args =
+    drives.Args(params, drive, None)`` (a 3-tuple is converted; else ``TypeError``): the surge
+    and heave equations of the module docstring (Halbach lift/drag of GA eqs. 9–10, LSM thrust
+    of GA eq. 21 on the drive's command, PAPERS.md §1b–1c; wheel contact assumed)."""
+    p, drive, _ = _args(args)
+    f = _forces(t, y, p, drive)
+    ax = (f["thrust"] - f["drag"]) / p.mass
+    az = (f["lift"] + f["lsm_lift"] + f["wheel"]) / p.mass - p.gravity
     return jnp.stack([y[1], ax, y[3], az])
 
 
-def outputs(t, y, args: Params) -> dict:
+def outputs(t, y, args) -> dict:
     """x, z [m], vx, vz [m/s], ax [m/s²], drag, lift (Halbach), lsm_lift, thrust, wheel [N],
-    gap [m]: the forces of :func:`vector_field` (GA eqs. 9–10, 21; PAPERS.md §1b–1c)."""
-    f = _forces(t, y, args)
+    gap [m] (``OUTPUTS``): the forces of :func:`vector_field` (GA eqs. 9–10, 21; PAPERS.md
+    §1b–1c); ``args`` as there."""
+    p, drive, _ = _args(args)
+    f = _forces(t, y, p, drive)
     return {
         "x": y[0],
         "z": y[2],
         "vx": y[1],
-        "ax": (f["thrust"] - f["drag"]) / args.mass,
+        "ax": (f["thrust"] - f["drag"]) / p.mass,
         "vz": y[3],
         **f,
     }
 
 
-def initial_state(p: Params, drop=1e-3) -> jax.Array:
-    """At rest, ``drop`` [m] above the wheels' contact (GA §5.3: "dropped slightly onto the
-    wheels"): y = (0 [m], 0 [m/s], z0 [m], 0 [m/s])."""
-    check_positive("drop", drop, allow_zero=True, unit="m")
-    z0 = p.wheel_gap - p.magnets.centred_gap + drop
-    return jnp.stack([0.0 * z0, 0.0 * z0, z0, 0.0 * z0])
+def _rests(drive) -> bool:
+    """True for a drive that starts from rest (a take-off, or standing)."""
+    if isinstance(drive, drives.TakeOff):
+        return True
+    return is_concrete(drive.speed) and float(drive.speed) == 0.0
+
+
+def initial_state(p: Params, drive, excitation=None, *, drop=1e-3) -> jax.Array:
+    """The state at t = 0 [m, m/s, m, m/s]. A take-off (``drives.TakeOff()``: the GA command)
+    or a standing drive: at rest at ``drive.start``, ``drop`` [m] above the wheels' contact
+    (GA §5.3: "dropped slightly onto the wheels"). A cruise (``ConstantSpeed`` at V > 0): the
+    levitated equilibrium at V (:func:`levitated_gap`), lagging the command by drag/a so that
+    the thrust balances the drag. ``excitation`` must be ``None`` (this model has none)."""
+    _args((p, drive, excitation))
+    if _rests(drive):
+        check_positive("drop", drop, allow_zero=True, unit="m")
+        z0 = p.wheel_gap - p.magnets.centred_gap + drop
+        return jnp.stack([0.0 * z0 + drive.start, 0.0 * z0, z0, 0.0 * z0])
+    v = drive.speed
+    gap = levitated_gap(p, v)
+    lag = halbach.drag(p.magnets, gap, v) / p.a
+    return jnp.stack([drive.start - lag, v + 0.0 * gap, gap - p.magnets.centred_gap, 0.0 * gap])
 
 
 def levitated_gap(p: Params, v) -> jax.Array:
@@ -168,37 +201,48 @@ def levitated_gap(p: Params, v) -> jax.Array:
     return halbach.equilibrium_gap(p.magnets, v, (1.0 - p.lsm_share) * p.mass * p.gravity)
 
 
-def takeoff(p: Params, t1=15.0, n_save=3001, drop=1e-3, **kwargs) -> Trajectory:
-    """Simulate the take-off from rest on the wheels (``simulate`` with the kink of the command
-    at t_c = v_cruise/accel as a jump time) up to ``t1`` [s], ``drop`` [m] as in
-    :func:`initial_state`; ``n_save`` saved times (outputs in :func:`outputs`' units). The GA
-    lift-off manoeuvre (GA §5.3–5.4, Fig. 6; PAPERS.md §1c), integrated with diffrax. Extra keyword
-    arguments go to ``simulate`` (rtol, atol, throw, solver...)."""
+def run(p: Params, drive, excitation=None, *, t1=None, n_save=3001, drop=1e-3,
+        **simulate_kwargs) -> Trajectory:  # fmt: skip
+    """Simulate the model along ``drive`` (``drives.TakeOff()``: the GA take-off from rest on
+    the wheels, 1 m/s² to 9 m/s; a ``ConstantSpeed``: cruise) from :func:`initial_state`
+    (``drop`` [m] as there) up to ``t1`` [s] (``None``: 15 s, the GA lift-off manoeuvre,
+    GA §5.3–5.4, Fig. 6; PAPERS.md §1c); ``n_save`` saved times (outputs in :func:`outputs`'
+    units); ``drive.jump_times`` (the command's kink at t_c = v_cruise/accel) go to
+    ``jump_ts``. Integrated with diffrax; extra keyword arguments go to ``simulate`` (rtol,
+    atol, throw, solver...)."""
+    args = _args((p, drive, excitation))
+    t1 = 15.0 if t1 is None else t1
     check_positive("t1", t1, unit="s")
-    t_c = p.v_cruise / p.accel
-    kw = dict(rtol=1e-8, atol=1e-10, max_steps=200_000, jump_ts=jnp.atleast_1d(t_c))
-    kw.update(kwargs)
-    return simulate(vector_field, initial_state(p, drop), t1, args=p, n_save=n_save,
-                    outputs=outputs, **kw)  # fmt: skip
+    kw = dict(rtol=1e-8, atol=1e-10, max_steps=200_000)
+    if drive.jump_times:
+        kw["jump_ts"] = jnp.atleast_1d(jnp.stack(drive.jump_times))
+    kw.update(simulate_kwargs)
+    return simulate(vector_field, initial_state(p, drive, drop=drop), t1, args=args,
+                    n_save=n_save, outputs=outputs, **kw)  # fmt: skip
 
 
-def liftoff_time(p: Params, t1=15.0, drop=1e-3, **kwargs) -> jax.Array:
-    """The lift-off time [s]: the first time after settling on the wheels that the clearance
-    above the wheels' contact, gap − wheel_gap, crosses +``p.wheel_width`` upwards (the smooth
-    contact's spring force is then k·w·ln(1 + e⁻¹) ≈ 0.31 k·w: 3.1 kN, 1.9 % of the weight, for
-    the GA preset, falling about e-fold per further w), located by an event in ``simulate``
-    (NaN if it never lifts off before t1). The solve starts once the drop has settled
+def liftoff_time(p: Params, drive=None, excitation=None, *, t1=15.0, drop=1e-3,
+                 **kwargs) -> jax.Array:  # fmt: skip
+    """The lift-off time [s] of a take-off along ``drive`` (default ``drives.TakeOff()``, the
+    GA command): the first time after settling on the wheels that the clearance above the
+    wheels' contact, gap − wheel_gap, crosses +``p.wheel_width`` upwards (the smooth contact's
+    spring force is then k·w·ln(1 + e⁻¹) ≈ 0.31 k·w: 3.1 kN, 1.9 % of the weight, for the GA
+    preset, falling about e-fold per further w), located by an event in ``simulate`` (NaN if
+    it never lifts off before ``t1`` [s]). The solve starts once the drop has settled
     (t = 0.5 s, well before any lift). The paper's lift-off is at about 2.9 s (GA §5.4, Fig. 6;
     PAPERS.md §1c)."""
-    settle = takeoff(p, t1=0.5, n_save=2, drop=drop, **kwargs)
+    drive = drives.TakeOff() if drive is None else drive
+    settle = run(p, drive, excitation, t1=0.5, n_save=2, drop=drop, **kwargs)
     y_settled = settle.ys[-1]
 
     def ev(t, y, args):
-        return (args.magnets.centred_gap + y[2] - args.wheel_gap) - args.wheel_width
+        q = args.params
+        return (q.magnets.centred_gap + y[2] - q.wheel_gap) - q.wheel_width
 
     kw = dict(rtol=1e-8, atol=1e-10, max_steps=200_000)
     kw.update(kwargs)
-    traj = simulate(vector_field, y_settled, t1, t0=0.5, args=p, n_save=2, event=ev, **kw)
+    traj = simulate(vector_field, y_settled, t1, t0=0.5, args=_args((p, drive, excitation)),
+                    n_save=2, event=ev, **kw)  # fmt: skip
     return traj.event_time
 
 

@@ -46,9 +46,14 @@ State (a dict pytree): ``bogie`` (8, 6) = (y, ψ, z, ẏ, ψ̇, ż); ``cabin`` (
 and rates); ``current`` (8,) [A]; ``ctrl`` (8, n_c) controller states; ``q``, ``qdot`` modal
 coordinates of the switch.
 
-Excitation (``args = (params, drive)``): :class:`Drive` — the vehicle's front position along the
-track at t = 0 and its constant speed (0: standing), and optional external forces on the girders
-(the paper's case 1 shaker: F = F_a sin(ω(t)·t) at each segment centre).
+Arguments (the model contract, docs/contract.md): ``args = drives.Args(params, drive,
+excitation)``. ``drive`` is a :class:`maglev_jax.drives.ConstantSpeed` (the paper's case 2
+crossings) or :class:`~maglev_jax.drives.Standing`; ``drive.start`` locates the vehicle's front
+(the front end of bogie 1, 12.2 m ahead of the vehicle centre) along the track from the switch
+entry at t = 0. The model's kinematics take a constant speed (the girders' convective terms
+v·∂w/∂s), so a ``TakeOff`` is refused. ``excitation`` is a :class:`Shaker` — external forces on
+the girders (the paper's case 1 shaker: F = F_a sin(ω(t)·t) at each segment centre) — or
+``None`` (no shaker).
 """
 
 from __future__ import annotations
@@ -58,8 +63,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .. import lti
-from .._checks import as_float, check_finite, check_positive
+from .. import drives, lti
+from .._checks import as_float, check_finite, check_positive, is_concrete
 from .._params import ParamModule
 from ..constants import STANDARD_GRAVITY
 from ..control import ems as ems_control
@@ -69,16 +74,25 @@ from ..simulate import simulate
 
 __all__ = [
     "Params",
-    "Drive",
+    "Shaker",
+    "KIND",
+    "OUTPUTS",
     "BOGIE_OFFSETS",
+    "state_names",
     "vector_field",
     "outputs",
     "initial_state",
     "static_loads",
-    "cross",
-    "stand",
+    "crossing",
+    "run",
     "contact_margin",
 ]
+
+#: The model contract (docs/contract.md).
+KIND = "time_domain"
+#: Keys of :func:`outputs`.
+OUTPUTS = ("vertical_gap", "lateral_gap_change", "lateral_offset_front", "lateral_offsets",
+           "current", "deflection_vertical", "deflection_lateral", "q")  # fmt: skip
 
 #: Bogie centres along the vehicle from its centre [m], front first (bogie 1 … 8).
 BOGIE_OFFSETS = (10.6, 7.6, 4.6, 1.6, -1.6, -4.6, -7.6, -10.6)
@@ -170,29 +184,40 @@ class Params(ParamModule):
         return ems.nominal_current(self.magnet, self.bogie_load / (4 * fringe))
 
 
-class Drive(ParamModule):
-    """How the vehicle moves and what else loads the switch: a constant speed (the paper's case
-    2 crossings, or 0 standing) and the swept sine F_a sin(2π(f0 t + ½ r t²)) applied
-    vertically and laterally at each segment centre (the paper's case 1, F_a = 1e4 N;
-    PAPERS.md §5; amplitude 0 disables it).
-    """
+class Shaker(ParamModule):
+    """The swept sine F_a sin(2π(f0 t + ½ r t²)) applied vertically and laterally at each
+    segment centre of the switch (the paper's case 1, F_a = 1e4 N; PAPERS.md §5; amplitude 0
+    disables it): the model's ``excitation``."""
 
-    front0: jax.Array = eqx.field(converter=as_float)
-    """The vehicle's front (front end of bogie 1, 12.2 m ahead of its centre) at t = 0, along
-    the track from the switch entry [m]."""
-    speed: jax.Array = eqx.field(converter=as_float)
-    """Constant vehicle speed [m/s], ≥ 0."""
-    shaker_amplitude: jax.Array = eqx.field(converter=as_float, default=0.0)
+    amplitude: jax.Array = eqx.field(converter=as_float, default=0.0)
     """Shaker force amplitude F_a [N] (0: no shaker)."""
-    shaker_f0_hz: jax.Array = eqx.field(converter=as_float, default=5.0)
+    f0_hz: jax.Array = eqx.field(converter=as_float, default=5.0)
     """Sweep start frequency f0 [Hz]."""
-    shaker_rate_hz_s: jax.Array = eqx.field(converter=as_float, default=10.0)
+    rate_hz_s: jax.Array = eqx.field(converter=as_float, default=10.0)
     """Sweep rate r [Hz/s]."""
 
     def __check_init__(self):
-        check_positive("speed", self.speed, allow_zero=True, unit="m/s")
-        check_finite("front0", self.front0)
-        check_positive("shaker_amplitude", self.shaker_amplitude, allow_zero=True, unit="N")
+        check_positive("amplitude", self.amplitude, allow_zero=True, unit="N")
+        check_finite("f0_hz", self.f0_hz)
+        check_finite("rate_hz_s", self.rate_hz_s)
+
+
+def _args(args) -> drives.Args:
+    args = drives.check_args(args, "ems_switch", Params, drives=(drives.ConstantSpeed,),
+                             excitation=(Shaker, None))  # fmt: skip
+    if args.excitation is None:
+        # no shaker: the amplitude-0 shaker, so that both take the same arithmetic
+        args = args._replace(excitation=Shaker())
+    return args
+
+
+def state_names(params: Params) -> dict:
+    """The state's layout: ``{leaf: shape}`` of the state dict (module docstring); the girder
+    modes and the controller's order depend on ``params``."""
+    nc = _controller(params).n_states
+    nm = params.girders.n_modes
+    return {"bogie": (N_BOGIES, 6), "cabin": (2, 8), "current": (N_BOGIES,),
+            "ctrl": (N_BOGIES, nc), "q": (nm,), "qdot": (nm,)}  # fmt: skip
 
 
 def _points(p: Params):
@@ -206,16 +231,16 @@ def _controller(p: Params) -> lti.StateSpace:
     return ems_control.controller(p.controller)
 
 
-def static_loads(p: Params, drive: Drive):
+def static_loads(p: Params, drive: drives.ConstantSpeed):
     """Positions [m] and downward loads [N] of the 16 magnet points of the levitated vehicle at
     t = 0: each point (a left and a right magnet) carries half of ``Params.bogie_load``, so the
     16 carry the whole vehicle (Table 2 masses; PAPERS.md §5)."""
     ib, xp = _points(p)
-    s_pt = drive.front0 - VEHICLE_HALF_LENGTH + jnp.asarray(BOGIE_OFFSETS)[ib] + xp
+    s_pt = drive.start - VEHICLE_HALF_LENGTH + jnp.asarray(BOGIE_OFFSETS)[ib] + xp
     return s_pt, jnp.full(s_pt.shape, p.bogie_load / 2)
 
 
-def initial_state(p: Params, drive: Drive, settled: bool = True) -> dict:
+def initial_state(p: Params, drive, excitation=None, *, settled: bool = True) -> dict:
     """Levitated at rest at the target gap on the rails where the vehicle stands at t = 0: each
     bogie on the chord of its two magnet points (lateral position, yaw) and lowered with the
     girders' deflection, each cabin on the mean line of its bogies. With ``settled`` the girders
@@ -223,7 +248,9 @@ def initial_state(p: Params, drive: Drive, settled: bool = True) -> dict:
     vehicle starts (nearly) in equilibrium; rates and controller states zero. Returns the state
     dict of the module docstring: displacements [m], angles [rad], their rates [m/s], [rad/s],
     ``current`` [A] (:attr:`Params.nominal_current`), modal coordinates ``q`` [m] (unit modal
-    amplitude: mode shapes sin(nπx/ℓ), PAPERS.md §5, eqs. 17–21)."""
+    amplitude: mode shapes sin(nπx/ℓ), PAPERS.md §5, eqs. 17–21). ``drive`` as in
+    :func:`vector_field`; the shaker (``excitation``) is off at t = 0."""
+    _args((p, drive, excitation))
     nc = _controller(p).n_states
     z = jnp.zeros(()) + 0.0 * drive.speed
     q0 = jnp.zeros((p.girders.n_modes,)) + z
@@ -256,9 +283,9 @@ def initial_state(p: Params, drive: Drive, settled: bool = True) -> dict:
     }
 
 
-def _kinematics(t, y, p: Params, drive: Drive):
+def _kinematics(t, y, p: Params, drive: drives.ConstantSpeed):
     bog = y["bogie"]
-    centre = drive.front0 - VEHICLE_HALF_LENGTH + drive.speed * t
+    centre = drive.start - VEHICLE_HALF_LENGTH + drive.speed * t
     s_bogie = centre + jnp.asarray(BOGIE_OFFSETS)
     ib, xp = _points(p)
     s_pt = s_bogie[ib] + xp
@@ -277,7 +304,7 @@ def _kinematics(t, y, p: Params, drive: Drive):
             "gap_rate": gap_rate, "dy": dy}  # fmt: skip
 
 
-def _forces(t, y, p: Params, drive: Drive):
+def _forces(t, y, p: Params, drive: drives.ConstantSpeed):
     k = _kinematics(t, y, p, drive)
     i_pt = y["current"][k["ib"]]
     F_em = 2.0 * ems.force(p.magnet, i_pt, k["gap"])  # one magnet on each side
@@ -314,18 +341,19 @@ def _air_springs(y, p: Params):
     return bogie, cabin
 
 
-def _shaker(t, p: Params, drive: Drive):
+def _shaker(t, p: Params, shaker: Shaker):
     centres = p.switch.joint_positions()[:-1] + p.switch.segment_lengths / 2
-    phase = 2 * jnp.pi * (drive.shaker_f0_hz * t + 0.5 * drive.shaker_rate_hz_s * t**2)
-    return centres, drive.shaker_amplitude * jnp.sin(phase) * jnp.ones_like(centres)
+    phase = 2 * jnp.pi * (shaker.f0_hz * t + 0.5 * shaker.rate_hz_s * t**2)
+    return centres, shaker.amplitude * jnp.sin(phase) * jnp.ones_like(centres)
 
 
 def vector_field(t, y, args):
     """dy/dt of the coupled vehicle–switch model at time t [s] (module docstring); ``args =
-    (params, drive)``; ``y`` the state dict of the module docstring ([m], [rad], [A], modal [m]
+    drives.Args(params, drive, shaker)`` (a 3-tuple is converted; else ``TypeError``; shaker
+    ``None``: none); ``y`` the state dict of the module docstring ([m], [rad], [A], modal [m]
     and rates per second). Source: EMS switch paper eqs. 3–16 (magnets, controller) and
     eqs. 17–21 (modal girders), PAPERS.md §5; the reduced bodies are ours."""
-    p, drive = args
+    p, drive, shaker = _args(args)
     k, F_z, F_lat = _forces(t, y, p, drive)
     ib, xp = k["ib"], k["xp"]
     air_b, air_c = _air_springs(y, p)
@@ -350,7 +378,7 @@ def vector_field(t, y, args):
     di = ems.current_rate(p.magnet, v, y["current"], gap_b, gap_rate_b)
     # girders: magnet reactions (vertical down = +F_z, lateral −F_lat) and the shaker
     Q = k["psi_v"].T @ F_z + k["psi_l"].T @ (-F_lat)
-    xs, Fs = _shaker(t, p, drive)
+    xs, Fs = _shaker(t, p, shaker)
     Q = Q + girders.modal_forces(p.girders, xs, Fs, "vertical")
     Q = Q + girders.modal_forces(p.girders, xs, Fs, "lateral")
     qdd = girders.modal_vector_field(p.girders, y["q"], y["qdot"], Q)
@@ -371,8 +399,8 @@ def outputs(t, y, args) -> dict:
     ``current`` [A]; the switch's ``deflection_vertical`` / ``deflection_lateral`` at each
     segment centre [m] and the modal coordinates ``q`` [m]. Source: the paper's measured
     quantities (PAPERS.md §5: vertical gap around 8 mm, lateral gap change, switch
-    deflection)."""
-    p, drive = args
+    deflection). ``args`` as :func:`vector_field`."""
+    p, drive, _ = _args(args)
     k = _kinematics(t, y, p, drive)
     gap_b = jax.ops.segment_sum(k["gap"], k["ib"], num_segments=N_BOGIES) / 2.0
     dy = k["dy"].reshape(N_BOGIES, 2)
@@ -393,30 +421,50 @@ def outputs(t, y, args) -> dict:
 def contact_margin(t, y, args):
     """min over all magnet points of (gap − 1 mm, 13.5 mm − |Δy|) [m]: < 0 means magnet–rail
     contact (a ``simulate`` event function). Source: the 13.5 mm lateral contact limit of
-    PAPERS.md §5; the 1 mm vertical margin is assumed."""
-    p, drive = args
+    PAPERS.md §5; the 1 mm vertical margin is assumed. ``args`` as :func:`vector_field`."""
+    p, drive, _ = _args(args)
     k = _kinematics(t, y, p, drive)
     return jnp.minimum(jnp.min(k["gap"] - 1e-3), jnp.min(13.5e-3 - jnp.abs(k["dy"])))
 
 
-def stand(p: Params, drive: Drive, t1, n_save, **kwargs):
-    """The standing vehicle (speed 0) over ``t1`` [s], e.g. under the case-1 shaker (PAPERS.md
-    §5), integrated with diffrax (``simulate``) from :func:`initial_state`; ``n_save`` saved
-    times, outputs of :func:`outputs`."""
-    kw = dict(rtol=1e-6, atol=1e-9, max_steps=400_000)
-    kw.update(kwargs)
-    return simulate(vector_field, initial_state(p, drive), t1, args=(p, drive), n_save=n_save,
-                    outputs=outputs, **kw)  # fmt: skip
-
-
-def cross(p: Params, speed, n_save=801, lead=3.0, **kwargs):
-    """A crossing at constant ``speed`` [m/s] > 0: the front starts ``lead`` [m] before the
-    switch entry and the run ends when the rear has left it (the paper's case 2, 5–25 km/h;
-    PAPERS.md §5), integrated with diffrax (``simulate``)."""
+def crossing(speed, lead=3.0) -> drives.ConstantSpeed:
+    """The drive of a crossing (the paper's case 2, 5–25 km/h; PAPERS.md §5): constant
+    ``speed`` [m/s] > 0 with the vehicle's front ``lead`` [m] before the switch entry at
+    t = 0."""
     check_positive("speed", speed, unit="m/s")  # skipped for traced speeds (vmap)
-    drive = Drive(front0=-lead, speed=speed)
-    t1 = (lead + 2 * VEHICLE_HALF_LENGTH + p.switch.length + 1.0) / drive.speed
-    kw = dict(rtol=1e-5, atol=1e-8, max_steps=400_000)
-    kw.update(kwargs)
-    return simulate(vector_field, initial_state(p, drive), t1, args=(p, drive), n_save=n_save,
+    return drives.ConstantSpeed(speed, start=-as_float(lead))
+
+
+def _standing(drive) -> bool:
+    if isinstance(drive, drives.Standing):
+        return True
+    return is_concrete(drive.speed) and float(drive.speed) == 0.0
+
+
+def run(p: Params, drive, excitation=None, *, t1=None, n_save: int = 801, **simulate_kwargs):
+    r"""Simulate the vehicle along ``drive`` with the shaker ``excitation`` (or none) from
+    :func:`initial_state`, integrated with diffrax (``simulate``); ``n_save`` saved times,
+    outputs of :func:`outputs`.
+
+    - ``t1`` [s]: ``None`` is the natural horizon of a crossing (speed V > 0): until the rear
+      has left the switch by 1 m, (−start + 2·12.2 m + switch length + 1 m)/V (the paper's
+      case 2, PAPERS.md §5; :func:`crossing` builds the drive). A standing vehicle (e.g. under
+      the case-1 shaker) needs ``t1``.
+    - Defaults rtol = 1e-5, atol = 1e-8 when moving; rtol = 1e-6, atol = 1e-9 standing (the
+      shaker's sweep resolves the girder resonances); max_steps = 400 000. Keyword arguments go
+      to :func:`maglev_jax.simulate.simulate`. ``drive.jump_times`` (none at constant speed)
+      go to ``jump_ts``.
+    """
+    args = _args((p, drive, excitation))
+    standing = _standing(drive)
+    if t1 is None:
+        if standing:
+            raise ValueError("t1 must be given for a standing vehicle (no natural horizon)")
+        t1 = (-drive.start + 2 * VEHICLE_HALF_LENGTH + p.switch.length + 1.0) / drive.speed
+    kw = dict(rtol=1e-6, atol=1e-9) if standing else dict(rtol=1e-5, atol=1e-8)
+    kw["max_steps"] = 400_000
+    if drive.jump_times:
+        kw["jump_ts"] = jnp.asarray(drive.jump_times)
+    kw.update(simulate_kwargs)
+    return simulate(vector_field, initial_state(p, drive), t1, args=args, n_save=n_save,
                     outputs=outputs, **kw)  # fmt: skip

@@ -26,8 +26,12 @@ The primary restoring force on the magnet frame is the cubic in the gap variatio
 
 .. math:: F_1 = -(k_1 δ + k_{12} δ^2 + k_{13} δ^3) - c_1 \dot δ,
 
-simulated with diffrax through :func:`vector_field` / :func:`outputs`. The paper does not print
-its coefficients; :func:`cubic_primary_coefficients` gives our documented choice (the cubic
+simulated with diffrax through :func:`vector_field` / :func:`outputs` and :func:`run`
+(docs/contract.md: ``args = drives.Args(params, drive, excitation)``; ``drive.start`` locates the
+magnet frame (the single point of the 1-D model) along the track; ``excitation`` is a
+``guideway.profiles.Profile`` looked up at ``drive.position(t)``, a callable ``t -> (r, ṙ)``
+such as a ``guideway.profiles.Traverse``, or ``None`` for a level guideway). The paper does not
+print its coefficients; :func:`cubic_primary_coefficients` gives our documented choice (the cubic
 Taylor polynomial of the Halbach lift's exponential gap law). With k12 = k13 = 0 (the default) the
 vector field is exactly the linear model of :func:`state_space`, which is its linearisation at
 δ = 0 in every case.
@@ -39,19 +43,31 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 
-from .. import lti
-from .._checks import as_float, check_choice, check_finite, check_positive
+from .. import drives, lti
+from .._checks import as_float, check_choice, check_finite, check_positive, is_concrete
 from .._params import ParamModule
+from ..guideway.profiles import Profile
+from ..simulate import Trajectory, simulate
 
 __all__ = [
     "Params",
     "state_space",
     "freqresp_guideway",
     "natural_frequencies",
+    "cubic_primary_coefficients",
+    "primary_force",
+    "vector_field",
+    "outputs",
+    "initial_state",
+    "run",
+    "KIND",
     "STATES",
     "INPUTS",
     "OUTPUTS",
 ]
+
+#: The model contract (docs/contract.md): linear (:func:`state_space`) with a time-domain form.
+KIND = "time_domain"
 
 STATES = ("magnet_disp", "carbody_disp", "magnet_vel", "carbody_vel")
 INPUTS = ("guideway", "guideway_rate")
@@ -232,22 +248,101 @@ def _accelerations(y, r, rdot, p):
     return a1, a2
 
 
-def vector_field(t, y, args):
-    r"""dy/dt for diffrax; ``y`` = (z1, z2, ż1, ż2) (module state layout).
+def _args(args) -> drives.Args:
+    args = drives.check_args(args, "heave2dof", Params, drives=(), excitation=())
+    ex, drive = args.excitation, args.drive
+    if not (ex is None or isinstance(ex, Profile) or callable(ex)):
+        raise TypeError(
+            "heave2dof: args.excitation must be a guideway.profiles.Profile, a callable "
+            f"t -> (r, rdot) or None; got {type(ex).__name__}"
+        )
+    # the drive places the frame on a Profile; a callable excitation carries its own motion
+    is_drive = isinstance(drive, drives.ConstantSpeed | drives.TakeOff)
+    if not (is_drive or (drive is None and not isinstance(ex, Profile))):
+        raise TypeError(
+            "heave2dof: args.drive must be one of ConstantSpeed, TakeOff (or None with a "
+            f"callable or no excitation); got {type(drive).__name__}"
+        )
+    return args
 
-    ``args = (params, guideway)`` where ``guideway(t) -> (r, ṙ)`` gives the guideway elevation
-    [m] and its rate [m/s] under the vehicle at time t (e.g. a ``guideway.profiles.Traverse``).
+
+def _guideway(t, args: drives.Args):
+    """(r [m], ṙ [m/s]) under the magnet frame at time t."""
+    ex = args.excitation
+    if ex is None:
+        zero = 0.0 * jnp.asarray(t)
+        return zero, zero
+    if isinstance(ex, Profile):
+        x, v = args.drive(t)
+        return ex.value(x), v * ex.slope(x)
+    return ex(t)
+
+
+def vector_field(t, y, args):
+    r"""dy/dt for diffrax; ``y`` = (z1, z2, ż1, ż2) (module state layout) [m, m/s].
+
+    ``args = drives.Args(params, drive, excitation)`` (a plain 3-tuple is converted; anything
+    else is a ``TypeError``): the guideway elevation r [m] and its rate ṙ [m/s] under the
+    magnet frame come from ``excitation`` — a ``Profile`` looked up at ``drive.position(t)``
+    (ṙ = v·dr/dx), a callable ``t -> (r, ṙ)`` (e.g. a ``guideway.profiles.Traverse``; the drive
+    is then not used and may be ``None``), or ``None`` (level: r = ṙ = 0). GA eqs. 5, 8 with
+    the cubic primary of GA §3.3.
     """
-    params, guideway = args
-    r, rdot = guideway(t)
-    a1, a2 = _accelerations(y, r, rdot, params)
+    args = _args(args)
+    r, rdot = _guideway(t, args)
+    a1, a2 = _accelerations(y, r, rdot, args.params)
     return jnp.stack([y[2], y[3], a1, a2])
 
 
 def outputs(t, y, args) -> dict:
-    """Named outputs at time t (module docstring: ``carbody_acc``, ``carbody_disp``, ``gap``,
-    ``stroke``) for :func:`maglev_jax.simulate.simulate`."""
-    params, guideway = args
-    r, rdot = guideway(t)
-    _, a2 = _accelerations(y, r, rdot, params)
+    """Named outputs at time t (module docstring: ``carbody_acc`` [m/s²], ``carbody_disp``,
+    ``gap``, ``stroke`` [m]) for :func:`maglev_jax.simulate.simulate`; ``args`` as
+    :func:`vector_field`."""
+    args = _args(args)
+    r, rdot = _guideway(t, args)
+    _, a2 = _accelerations(y, r, rdot, args.params)
     return {"carbody_acc": a2, "carbody_disp": y[1], "gap": y[0] - r, "stroke": y[1] - y[0]}
+
+
+def initial_state(params: Params, drive, excitation=None) -> jax.Array:
+    r"""Both bodies on the guideway under the magnet frame at t = 0, moving with it:
+    y = (r(0), r(0), ṙ(0), ṙ(0)) [m, m, m/s, m/s] (zeros over a level guideway): the static
+    equilibrium of the linear model riding the local level. Source: assumed (our start-up
+    choice; the coordinates are deviations from static equilibrium, GA eq. 5)."""
+    args = _args((params, drive, excitation))
+    r, rdot = _guideway(0.0, args)
+    zero = 0.0 * params.m1
+    return jnp.stack([r + zero, r + zero, rdot + zero, rdot + zero])
+
+
+def _natural_t1(drive, excitation):
+    """Until the magnet frame reaches the end of a profile excitation [s]."""
+    if not isinstance(excitation, Profile):
+        raise ValueError("t1 must be given unless the excitation is a guideway Profile "
+                         "(the run then ends at the profile's end)")  # fmt: skip
+    if isinstance(drive, drives.ConstantSpeed):
+        check_positive("drive.speed", drive.speed, unit="m/s (t1=None runs to the profile's end)")
+        return (excitation.x0 + excitation.length - drive.start) / drive.speed
+    raise ValueError("t1 must be given for a TakeOff drive")
+
+
+def run(params: Params, drive, excitation=None, *, t1=None, n_save: int = 1001,
+        **simulate_kwargs) -> Trajectory:  # fmt: skip
+    r"""Simulate the heave model along ``drive`` over ``excitation`` (:func:`vector_field`) from
+    :func:`initial_state` to ``t1`` [s] (``None``: until the magnet frame reaches the end of a
+    ``Profile`` excitation, at constant speed), ``n_save`` equally spaced saves with
+    :func:`outputs`; ``drive.jump_times`` go to ``jump_ts``. Keyword arguments go to
+    :func:`maglev_jax.simulate.simulate` (defaults rtol = 1e-8, atol = 1e-11: the state is
+    mm-sized). Integrated with diffrax (GA eqs. 5, 8; GA §3.3)."""
+    args = _args((params, drive, excitation))
+    t1 = _natural_t1(drive, excitation) if t1 is None else t1
+    if is_concrete(t1):
+        check_positive("t1", t1, unit="s")
+    kw = dict(rtol=1e-8, atol=1e-11)
+    if drive is not None and drive.jump_times:
+        kw["jump_ts"] = jnp.asarray(drive.jump_times)
+    kw.update(simulate_kwargs)
+    if "saveat" in kw:
+        n_save = None
+    return simulate(vector_field, initial_state(params, drive, excitation), t1, args=args,
+                    n_save=n_save, outputs=outputs, **kw)  # fmt: skip

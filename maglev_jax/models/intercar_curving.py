@@ -99,7 +99,12 @@ curving part included). Allowable range: ±``GAP_LIMIT`` = 13.5 mm, the EMS swit
 paper's magnet–rail contact margin (PAPERS.md §5; KIMM gives no number).
 
 State (a dict pytree): ``car`` (2, 6) = (y, ψ, φ, ẏ, r, φ̇); ``bogie`` (8, 4) = (y, ψ, ẏ, r).
-``args = (params, alignment, drive)``.
+
+Arguments (the model contract, docs/contract.md): ``args = drives.Args(params, drive,
+alignment)``: ``drive`` a :class:`maglev_jax.drives.ConstantSpeed` at V > 0 whose ``start`` is
+the arc position of car 1's centre at t = 0 (the frame equations above take a constant V: a
+``TakeOff`` is refused), ``alignment`` the
+:class:`~maglev_jax.guideway.geometry.CompoundAlignment` (the excitation).
 """
 
 from __future__ import annotations
@@ -109,6 +114,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .. import drives
 from .._checks import as_float, check_finite, check_positive, is_concrete
 from .._params import ParamModule
 from ..constants import STANDARD_GRAVITY
@@ -118,7 +124,9 @@ from ..simulate import Trajectory, simulate
 
 __all__ = [
     "Params",
-    "Drive",
+    "KIND",
+    "STATES",
+    "OUTPUTS",
     "N_CARS",
     "N_BOGIES",
     "DAMPER_BOGIES",
@@ -134,6 +142,15 @@ __all__ = [
     "quasi_static_state",
     "total_mass",
 ]
+
+#: The model contract (docs/contract.md).
+KIND = "time_domain"
+#: The state dict's leaves (module docstring): ``car`` (2, 6), ``bogie`` (8, 4).
+STATES = ("car", "bogie")
+#: Keys of :func:`outputs`.
+OUTPUTS = ("car_position", "bogie_position", "yaw_acc", "yaw_rate", "yaw", "roll",
+           "bogie_yaw_acc", "lateral_acc", "lateral_acc_floor", "lateral_gap", "magnet_offsets",
+           "ems_lateral_force", "damper_rate", "damper_force")  # fmt: skip
 
 N_CARS = 2
 """Number of car bodies [-] (KIMM: two coupled cars Mc1, Mc2; PAPERS.md §4)."""
@@ -253,18 +270,11 @@ class Params(ParamModule):
         return (self.m_bogie + self.m_car / 4) * self.gravity
 
 
-class Drive(ParamModule):
-    """How the train runs: constant ``speed`` [m/s] (> 0) and the position of car 1's centre on
-    the alignment at t = 0, ``start`` [m] (PAPERS.md §4: constant-speed curving runs)."""
-
-    speed: jax.Array = eqx.field(converter=as_float)
-    """Running speed V [m/s], > 0 (KIMM Table 1: 20 and 40 km/h)."""
-    start: jax.Array = eqx.field(converter=as_float, default=0.0)
-    """Arc position of car 1's centre at t = 0 [m]."""
-
-    def __check_init__(self):
-        check_positive("speed", self.speed, unit="m/s (constant-speed run)")
-        check_finite("start", self.start)
+def _args(args) -> drives.Args:
+    args = drives.check_args(args, "intercar_curving", Params, drives=(drives.ConstantSpeed,),
+                             excitation=(geometry.CompoundAlignment,))  # fmt: skip
+    check_positive("drive.speed", args.drive.speed, unit="m/s (constant-speed run)")
+    return args
 
 
 def total_mass(p: Params) -> jax.Array:
@@ -280,13 +290,13 @@ def damper_force(p: Params, v) -> jax.Array:
     return p.damper_force_max * jnp.tanh(p.damper_c * as_float(v) / p.damper_force_max)
 
 
-def _reference_positions(p: Params, drive: Drive, t):
+def _reference_positions(p: Params, drive: drives.ConstantSpeed, t):
     s_car = drive.start + drive.speed * t - p.car_pitch * jnp.arange(N_CARS)
     s_bogie = s_car[_CAR_OF_BOGIE] + jnp.tile(p.bogie_offsets, N_CARS)
     return s_car, s_bogie
 
 
-def _dynamics(t, y, p: Params, al: geometry.CompoundAlignment, drive: Drive):
+def _dynamics(t, y, p: Params, al: geometry.CompoundAlignment, drive: drives.ConstantSpeed):
     """Derivatives and diagnostics (one pass, shared by vector_field and outputs)."""
     V = drive.speed
     car, bog = y["car"], y["bogie"]
@@ -360,8 +370,9 @@ def _dynamics(t, y, p: Params, al: geometry.CompoundAlignment, drive: Drive):
 
 def vector_field(t, y, args):
     """dy/dt of the two-car curving model (module docstring; KIMM eqs. 1–4 and 8–10,
-    PAPERS.md §4); ``args = (params, alignment, drive)``; state units [m, rad, m/s, rad/s]."""
-    p, al, drive = args
+    PAPERS.md §4); ``args = drives.Args(params, drive, alignment)`` (a 3-tuple is converted;
+    else ``TypeError``); state units [m, rad, m/s, rad/s]."""
+    p, drive, al = _args(args)
     return _dynamics(t, y, p, al, drive)[0]
 
 
@@ -382,8 +393,10 @@ def outputs(t, y, args) -> dict:
       ``ems_lateral_force`` (8,) [N]: each bogie's EMS restoring force;
     - ``damper_rate`` [m/s], ``damper_force`` [N] (scalars): the stretched damper's elongation
       rate and tension (the other one's are opposite).
+
+    ``args`` as :func:`vector_field`.
     """
-    p, al, drive = args
+    p, drive, al = _args(args)
     _, d = _dynamics(t, y, p, al, drive)
     dy = d["dy_mag"]
     pick = jnp.argmax(jnp.abs(dy), axis=1)
@@ -405,11 +418,12 @@ def outputs(t, y, args) -> dict:
     }
 
 
-def initial_state(p: Params, al: geometry.CompoundAlignment, drive: Drive) -> dict:
+def initial_state(p: Params, drive, excitation) -> dict:
     """Every body centred on the track, aligned with its tangent and turning with it (yaw rate
     V·κ at its reference point) at t = 0; all other rates zero [m, rad, m/s, rad/s]. On a
     tangent this is the exact equilibrium (Source: assumed — the runs start on the entry
-    tangent, PAPERS.md §4)."""
+    tangent, PAPERS.md §4). ``excitation`` is the alignment (:func:`vector_field`)."""
+    p, drive, al = _args((p, drive, excitation))
     s_car, s_bog = _reference_positions(p, drive, 0.0)
     z = 0.0 * drive.speed
     r_c = drive.speed * al.curvature(s_car)
@@ -419,7 +433,7 @@ def initial_state(p: Params, al: geometry.CompoundAlignment, drive: Drive) -> di
     return {"car": car, "bogie": bogie}
 
 
-def jump_times(p: Params, al: geometry.CompoundAlignment, drive: Drive) -> jax.Array:
+def jump_times(p: Params, drive, al: geometry.CompoundAlignment) -> jax.Array:
     """Times [s] at which a body's reference point crosses an element boundary of the
     alignment (where a_u and κ at that body step or kink), shape (10·(n + 1),): the
     ``jump_ts`` for the step-size controller (diffrax ``ClipStepSizeController``)."""
@@ -428,7 +442,7 @@ def jump_times(p: Params, al: geometry.CompoundAlignment, drive: Drive) -> jax.A
     return ((al.key_points()[None, :] - s0[:, None]) / drive.speed).ravel()
 
 
-def run_time(p: Params, al: geometry.CompoundAlignment, drive: Drive, tail=20.0) -> jax.Array:
+def run_time(p: Params, drive, al: geometry.CompoundAlignment, tail=20.0) -> jax.Array:
     """Duration [s] of a run that ends when car 2's centre is ``tail`` [m] past the alignment's
     last element boundary (Source: assumed — long enough for the exit transients to decay)."""
     return (al.length + tail - drive.start + p.car_pitch) / drive.speed
@@ -436,45 +450,54 @@ def run_time(p: Params, al: geometry.CompoundAlignment, drive: Drive, tail=20.0)
 
 def run(
     p: Params,
-    al: geometry.CompoundAlignment,
-    speed,
+    drive,
+    excitation,
     *,
-    start=0.0,
-    tail=20.0,
+    t1=None,
     n_save: int = 1001,
+    tail=20.0,
     rtol=1e-7,
     atol=1e-9,
     max_steps: int = 20_000,
     throw: bool = True,
     adjoint=None,
+    **simulate_kwargs,
 ) -> Trajectory:
-    r"""A constant-``speed`` [m/s] run through ``al``: car 1's centre starts at ``start`` [m]
-    (default 0, the start of the entry tangent) at rest on the track, the run ends when car 2's
-    centre is ``tail`` [m] past the curve (:func:`run_time`); ``n_save`` equally spaced saves
-    with :func:`outputs`. Tsit5 with the PID controller and :func:`jump_times` (diffrax; KIMM
-    curving runs, PAPERS.md §4). Traceable in ``p``, ``al`` and ``speed`` (``vmap`` over curves,
-    damper settings, speeds; ``grad`` through the solve with the default reverse-mode
-    adjoint, ``jacfwd`` with ``adjoint=diffrax.ForwardMode()``). ``speed`` must be > 0
-    (ValueError, for concrete values)."""
-    check_positive("speed", speed, unit="m/s (constant-speed run)")
-    drive = Drive(speed=speed, start=start)
+    r"""A constant-speed run along ``drive`` (a ``drives.ConstantSpeed`` at V > 0; car 1's
+    centre at ``drive.start`` [m] at t = 0, e.g. 0, the start of the entry tangent) through the
+    alignment ``excitation``, from :func:`initial_state` (at rest on the track) to ``t1`` [s]
+    (``None``: until car 2's centre is ``tail`` [m] past the curve, :func:`run_time`);
+    ``n_save`` equally spaced saves with :func:`outputs`. Tsit5 with the PID controller and
+    :func:`jump_times` plus ``drive.jump_times`` as ``jump_ts`` (diffrax; KIMM curving runs,
+    PAPERS.md §4). Traceable in ``p``, the alignment and the speed (``vmap`` over curves,
+    damper settings, speeds; ``grad`` through the solve with the default reverse-mode adjoint,
+    ``jacfwd`` with ``adjoint=diffrax.ForwardMode()``). Further keyword arguments go to
+    :func:`maglev_jax.simulate.simulate`. The speed must be > 0 (``ValueError``, for concrete
+    values)."""
+    args = _args((p, drive, excitation))
+    al = args.excitation
+    t1 = run_time(p, drive, al, tail) if t1 is None else t1
+    jumps = jump_times(p, drive, al)
+    if drive.jump_times:
+        jumps = jnp.concatenate([jumps, jnp.asarray(drive.jump_times, jumps.dtype)])
     return simulate(
         vector_field,
-        initial_state(p, al, drive),
-        run_time(p, al, drive, tail),
-        args=(p, al, drive),
+        initial_state(p, drive, al),
+        t1,
+        args=args,
         n_save=n_save,
         outputs=outputs,
         rtol=rtol,
         atol=atol,
         max_steps=max_steps,
-        jump_ts=jump_times(p, al, drive),
+        jump_ts=jumps,
         throw=throw,
         adjoint=adjoint,
+        **simulate_kwargs,
     )
 
 
-def _rest_state(q, p: Params, al, drive: Drive, t) -> dict:
+def _rest_state(q, p: Params, drive: drives.ConstantSpeed, al, t) -> dict:
     """Positions q (cars' y, ψ, φ; bogies' y, ψ) with the rates of rest in the track frame."""
     s_car, s_bog = _reference_positions(p, drive, t)
     car = jnp.zeros((N_CARS, 6)).at[:, :3].set(q[: 3 * N_CARS].reshape(N_CARS, 3))
@@ -485,16 +508,16 @@ def _rest_state(q, p: Params, al, drive: Drive, t) -> dict:
 
 
 @jax.jit
-def _newton_step(q, p: Params, al, drive: Drive, t):
+def _newton_step(q, p: Params, drive: drives.ConstantSpeed, al, t):
     def accelerations(q):
-        f = vector_field(t, _rest_state(q, p, al, drive, t), (p, al, drive))
+        f = vector_field(t, _rest_state(q, p, drive, al, t), drives.Args(p, drive, al))
         return jnp.concatenate([f["car"][:, 3:].ravel(), f["bogie"][:, 2:].ravel()])
 
     return q - jnp.linalg.solve(jax.jacfwd(accelerations)(q), accelerations(q))
 
 
 def quasi_static_state(
-    p: Params, al: geometry.CompoundAlignment, drive: Drive, t, iterations: int = 12
+    p: Params, drive, al: geometry.CompoundAlignment, t, iterations: int = 12
 ) -> dict:
     r"""The quasi-static state at time ``t`` [s] (bodies at rest relative to the track frame:
     ẏ = 0, r = Vκ, φ̇ = 0), positions from Newton's method on the accelerations [m, rad]. In a
@@ -505,5 +528,5 @@ def quasi_static_state(
     q = jnp.zeros(3 * N_CARS + 2 * N_BOGIES)
     t = as_float(t)
     for _ in range(iterations):
-        q = _newton_step(q, p, al, drive, t)
-    return _rest_state(q, p, al, drive, t)
+        q = _newton_step(q, p, drive, al, t)
+    return _rest_state(q, p, drive, al, t)

@@ -77,7 +77,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .._checks import as_float, check_finite, check_positive, is_concrete
+from .. import drives
+from .._checks import as_float, check_positive, is_concrete
 from .._params import ParamModule
 from ..constants import STANDARD_GRAVITY
 from ..guideway import girders as gi
@@ -86,7 +87,8 @@ from ..simulate import simulate
 
 __all__ = [
     "Params",
-    "Drive",
+    "KIND",
+    "OUTPUTS",
     "state_names",
     "vector_field",
     "outputs",
@@ -94,12 +96,19 @@ __all__ = [
     "magnet_positions",
     "static_state",
     "pass_span",
-    "cross",
+    "crossing",
+    "run",
     "reference_loads",
     "band_rms",
     "vibration_amplitudes",
 ]
 
+#: The model contract (docs/contract.md).
+KIND = "time_domain"
+#: Keys of :func:`outputs`.
+OUTPUTS = ("foundation_force", "foundation_torque", "bearing_forces", "girder_heave",
+           "girder_pitch", "girder_load", "girder_moment", "magnet_force", "gap_change",
+           "chassis_heave", "carbody_heave", "carbody_pitch", "position")  # fmt: skip
 N_FRONT_END = 7
 N_MIDDLE = 9
 N_REAR_END = 7
@@ -121,10 +130,12 @@ for _k in range(N_CHASSIS):
 _JTJ_EIG, _JTJ_VEC = np.linalg.eigh(_J.T @ _J)
 
 
-def state_names(n_girders: int = 3) -> tuple[str, ...]:
-    r"""Names of the state entries for ``n_girders`` girders: positions ``z_SG1..4, z_WK`` [m],
+def state_names(params=3) -> tuple[str, ...]:
+    r"""Names of the state entries for the girders of ``params`` (a :class:`Params`, or the
+    number of girders, default 3): positions ``z_SG1..4, z_WK`` [m],
     ``delta`` [rad], ``z_FW1, beta1, …`` [m, rad], then the rates ``…_dot`` [m/s, rad/s]. Source:
     paper eqs. 1–2 (y_FZ, y_FW)."""
+    n_girders = params if isinstance(params, int) else params.girders.n_girders
     pos = ["z_SG1", "z_SG2", "z_SG3", "z_SG4", "z_WK", "delta"]
     for g in range(1, n_girders + 1):
         pos += [f"z_FW{g}", f"beta{g}"]
@@ -236,19 +247,8 @@ class Params(ParamModule):
         return self.m_carbody + 4 * self.m_chassis + 8 * self.m_magnet
 
 
-class Drive(ParamModule):
-    r"""Constant-speed motion: the middle section's centre is at ``x0 + speed·t`` [m]
-    (``speed`` [m/s] > 0, ``x0`` [m] finite). Source: paper §2.2 (constant longitudinal
-    velocity)."""
-
-    speed: jax.Array = eqx.field(converter=as_float)
-    """Constant speed v [m/s] (> 0)."""
-    x0: jax.Array = eqx.field(converter=as_float)
-    """Position of the middle section's centre at t = 0 [m]."""
-
-    def __check_init__(self):
-        check_positive("speed", self.speed, unit="m/s")
-        check_finite("x0", self.x0)
+def _args(args) -> drives.Args:
+    return drives.check_args(args, "transrapid_vertical", Params, drives=(drives.ConstantSpeed,))
 
 
 def magnet_positions(p: Params, x_centre) -> jax.Array:
@@ -338,10 +338,12 @@ def _rhs(p: Params, x_centre, speed, y):
 
 def vector_field(t, y, args):
     r"""dy/dt [m/s, m/s², rad/s, rad/s²] of the coupled train–girder model (module docstring)
-    at time ``t`` [s]; ``args = (params, drive)``. Source: paper eqs. 3, 13–14 (Newton–Euler of
-    the middle section, rigid girders), PAPERS.md §3."""
-    p, drive = args
-    return _rhs(p, drive.x0 + drive.speed * t, drive.speed, y)
+    at time ``t`` [s]; ``args = drives.Args(params, drive, None)`` (a 3-tuple is converted;
+    else ``TypeError``), ``drive`` a ``drives.ConstantSpeed`` whose ``start`` is the middle
+    section's centre at t = 0 (the paper's constant speed: a ``TakeOff`` is refused). Source:
+    paper eqs. 3, 13–14 (Newton–Euler of the middle section, rigid girders), PAPERS.md §3."""
+    p, drive, _ = _args(args)
+    return _rhs(p, drive.position(t), drive.speed, y)
 
 
 def outputs(t, y, args) -> dict:
@@ -350,9 +352,9 @@ def outputs(t, y, args) -> dict:
     ``girder_pitch`` [rad], ``girder_load`` [N] and ``girder_moment`` [N·m] (n,), ``magnet_force``
     [N] and ``gap_change`` [m] of the nine middle magnets, ``chassis_heave`` [m] (4,),
     ``carbody_heave`` [m], ``carbody_pitch`` [rad], ``position`` [m] (middle-section centre).
-    Source: paper §2.2.3, §4.4 (PAPERS.md §3)."""
-    p, drive = args
-    x_c = drive.x0 + drive.speed * t
+    ``args`` as :func:`vector_field`. Source: paper §2.2.3, §4.4 (PAPERS.md §3)."""
+    p, drive, _ = _args(args)
+    x_c = drive.position(t)
     f = _forces(p, x_c, drive.speed, y)
     pos = y[: N_VEHICLE_DOFS + 2 * p.girders.n_girders]
     fb = gi.rigid_bearing_forces(p.girders, f["z_g"], f["b_g"], f["zd_g"], f["bd_g"])
@@ -374,10 +376,12 @@ def outputs(t, y, args) -> dict:
     }
 
 
-def initial_state(p: Params) -> jax.Array:
+def initial_state(p: Params, drive, excitation=None) -> jax.Array:
     r"""The static equilibrium of the unloaded guideway and the levitated vehicle: zeros
-    [m, rad, m/s, rad/s], shape (2·(6 + 2n),) (the train starts off the dynamic girders, see
-    :func:`pass_span`). Source: the coordinates' definition (paper §3.3)."""
+    [m, rad, m/s, rad/s], shape (2·(6 + 2n),), whatever the drive (the train starts off the
+    dynamic girders: :func:`crossing`, :func:`pass_span`). Source: the coordinates' definition
+    (paper §3.3)."""
+    _args((p, drive, excitation))
     return jnp.zeros(2 * (N_VEHICLE_DOFS + 2 * p.girders.n_girders))
 
 
@@ -410,22 +414,36 @@ def pass_span(p: Params) -> tuple[jax.Array, jax.Array]:
     return joints[0] - front - reach, joints[-1] + front + reach
 
 
-def cross(p: Params, speed, *, n_save: int = 4096, settle=0.3, **kwargs):
-    r"""One pass at constant ``speed`` [m/s] > 0 over all dynamic girders (:func:`pass_span`),
-    followed by ``settle`` [s] more (the last girder's free vibration decays: 0.3 s is six heave
-    time constants 1/(ζω) at 5 % damping), saved at ``n_save`` equally spaced times; returns a
+def crossing(p: Params, speed) -> drives.ConstantSpeed:
+    r"""The drive of one full pass (:func:`pass_span`) at constant ``speed`` [m/s] > 0: the
+    middle section's centre starts where the front magnet is still off the dynamic girders.
+    Source: paper §4.4 (the train crosses all dynamic girders from and onto the fixed parts)."""
+    check_positive("speed", speed, unit="m/s")  # skipped for traced speeds (vmap)
+    return drives.ConstantSpeed(speed, start=pass_span(p)[0])
+
+
+def run(p: Params, drive, excitation=None, *, t1=None, n_save: int = 4096, settle=0.3,
+        **simulate_kwargs):  # fmt: skip
+    r"""Simulate the train along ``drive`` (a ``ConstantSpeed`` at v > 0; :func:`crossing`
+    gives one full pass) from :func:`initial_state` to ``t1`` [s]. ``t1=None``: until the
+    rear magnet has left the last girder (the end of :func:`pass_span`), followed by
+    ``settle`` [s] more (the last girder's free vibration decays: 0.3 s is six heave time
+    constants 1/(ζω) at 5 % damping). Saved at ``n_save`` equally spaced times; returns a
     :class:`~maglev_jax.simulate.Trajectory` with :func:`outputs`. Explicit Tsit5 with the PID
     controller (rtol 1e-6, atol 1e-12 by default: the state is µm-sized; keyword arguments go to
-    :func:`~maglev_jax.simulate.simulate`). ``vmap``-able over ``speed`` and the parameters.
-    Source: paper §4.4, §5 (one transfer of the train)."""
-    check_positive("speed", speed, unit="m/s")  # skipped for traced speeds (vmap)
-    x_start, x_end = pass_span(p)
-    drive = Drive(speed=speed, x0=x_start)
-    check_positive("settle", settle, allow_zero=True, unit="s")
-    t1 = (x_end - x_start) / drive.speed + settle
+    :func:`~maglev_jax.simulate.simulate`; ``drive.jump_times``, none at constant speed, to
+    ``jump_ts``). ``vmap``-able over the speed and the parameters. Source: paper §4.4, §5 (one
+    transfer of the train)."""
+    args = _args((p, drive, excitation))
+    check_positive("drive.speed", drive.speed, unit="m/s")  # skipped for traced speeds (vmap)
+    if t1 is None:
+        check_positive("settle", settle, allow_zero=True, unit="s")
+        t1 = (pass_span(p)[1] - drive.start) / drive.speed + settle
     kw = dict(rtol=1e-6, atol=1e-12, max_steps=200_000)
-    kw.update(kwargs)
-    return simulate(vector_field, initial_state(p), t1, args=(p, drive), n_save=n_save,
+    if drive.jump_times:
+        kw["jump_ts"] = jnp.asarray(drive.jump_times)
+    kw.update(simulate_kwargs)
+    return simulate(vector_field, initial_state(p, drive), t1, args=args, n_save=n_save,
                     outputs=outputs, **kw)  # fmt: skip
 
 
@@ -456,7 +474,7 @@ def band_rms(signal, sample_rate, f_low, f_high) -> jax.Array:
 
 
 def vibration_amplitudes(p: Params, traj, speed, *, band: float = 0.1, foundation: int = 0):
-    r"""Band RMS amplitudes (:func:`band_rms`) of a pass ``traj`` (from :func:`cross` at
+    r"""Band RMS amplitudes (:func:`band_rms`) of a pass ``traj`` (from :func:`run` at
     ``speed`` [m/s]) at the magnet period (λ = L, band ±``band`` [-] relative around v/λ), the
     pole period (λ = τ_p, same band) and the magnet period's harmonic nearest the girders' heave
     eigenfrequency (n·v/L with n = round(f_heave·L/v), band (n ± ½)·v/L): ``force_*`` [N] and
