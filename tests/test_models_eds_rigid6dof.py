@@ -8,7 +8,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from maglev_jax import guideway, ride
+from maglev_jax import drives, guideway, ride
 from maglev_jax.magnets import halbach
 from maglev_jax.models import eds_rigid6dof as m
 from maglev_jax.models import eds_takeoff, heave2dof
@@ -42,7 +42,7 @@ def point_x(p):
 
 def test_equilibrium_forces_balance_and_gap_matches_halbach_and_surge_heave_model():
     y = m.equilibrium(P, V)
-    args = (P, m.Command.cruise_at(V), None)
+    args = (P, drives.ConstantSpeed(V), None)
     dy = np.asarray(m.vector_field(0.0, y, args))
     assert np.max(np.abs(dy[12:])) < 1e-10  # every acceleration vanishes (m/s², rad/s²)
     np.testing.assert_allclose(dy[[0, 6]], V, rtol=1e-14)  # both bodies cruise at V
@@ -181,7 +181,8 @@ def symmetric_run():
     gw = m.Guideway.seen_by_pads(P, prof, prof)
     fs = 400.0
     ts = np.arange(int(6.0 * fs) + 1) / fs
-    traj = m.cruise(P, gw, V, 6.0, saveat=ts, throw=False, max_steps=20_000)
+    drive = drives.ConstantSpeed(V, start=m.start_on(P, gw))
+    traj = m.run(P, drive, gw, t1=6.0, saveat=ts, throw=False, max_steps=20_000)
     return gw, traj, fs
 
 
@@ -222,7 +223,8 @@ def test_solver_failure_is_a_result_code_not_nan(symmetric_run):
     prof = gw.left
     step = prof.elevation + 0.06 * (prof.x > prof.x[0] + 12.0 + V * 2.0)
     bumpy = m.Guideway(eqx.tree_at(lambda q: q.elevation, prof, step), prof)
-    bad = m.cruise(P, bumpy, V, 6.0, saveat=traj.ts, throw=False, max_steps=20_000)
+    bad = m.run(P, drives.ConstantSpeed(V, start=m.start_on(P, bumpy)), bumpy, t1=6.0,
+                saveat=traj.ts, throw=False, max_steps=20_000)  # fmt: skip
     assert not bool(bad.ok)
     assert bad.result != diffrax.RESULTS.successful
     ys = np.asarray(bad.ys)
@@ -246,7 +248,7 @@ def test_guideway_lookup_is_the_profiles_interpolant():
 
 def test_linearisation_matches_finite_differences():
     y0 = m.equilibrium(P, V)
-    args = (P, m.Command.cruise_at(V), None)
+    args = (P, drives.ConstantSpeed(V), None)
     A = np.asarray(m.linearize(P, V).A)
     h = 1e-7 * np.maximum(1.0, np.abs(np.asarray(y0)))
     for j in (2, 3, 4, 7, 9, 13):
@@ -285,10 +287,14 @@ def test_stability_check_detects_the_undamped_surge():
 
 
 def test_bad_inputs_raise_value_errors_naming_the_parameter():
+    with pytest.raises(ValueError, match="speed"):
+        drives.ConstantSpeed(-20.0)
     with pytest.raises(ValueError, match="v_cruise"):
-        m.Command.cruise_at(-20.0)
-    with pytest.raises(ValueError, match="v_cruise"):
-        m.Command.take_off(v_cruise=-9.0)
+        drives.TakeOff(v_cruise=-9.0)
+    with pytest.raises(TypeError, match="args.excitation"):
+        m.vector_field(0.0, m.equilibrium(P, V), (P, drives.ConstantSpeed(V), "level"))
+    with pytest.raises(ValueError, match="t1 must be given"):
+        m.run(P, drives.ConstantSpeed(V))  # a level guideway has no end
     with pytest.raises(ValueError, match=r"^v must"):
         m.equilibrium(P, -20.0)
     with pytest.raises(ValueError, match=r"^v = 0.5 m/s: no levitated equilibrium"):
@@ -306,7 +312,7 @@ def test_bad_inputs_raise_value_errors_naming_the_parameter():
     with pytest.raises(ValueError, match="I_frame"):
         m.Params.ga_urban_maglev(I_frame=(1.0, 2.0))
     y = m.equilibrium(P, V)
-    args = (P, m.Command.cruise_at(V), None)
+    args = (P, drives.ConstantSpeed(V), None)
     with pytest.raises(ValueError, match="y: the gap .* front_left_1 .* outside"):
         m.vector_field(0.0, y.at[2].set(0.03), args)  # 55 mm clearance
     with pytest.raises(ValueError, match="y: the gap"):
@@ -315,7 +321,8 @@ def test_bad_inputs_raise_value_errors_naming_the_parameter():
         m.vector_field(0.0, y.at[1].set(0.06), args)
     with pytest.raises(ValueError, match="t1"):
         prof = guideway.profiles.random_walk_modules(jax.random.key(0), 30.0, 0.05, 3e-3, 15.0)
-        m.cruise(P, m.Guideway(prof, prof), V, 5.0, n_save=3)
+        gw = m.Guideway(prof, prof)
+        m.run(P, drives.ConstantSpeed(V, start=m.start_on(P, gw)), gw, t1=5.0, n_save=3)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -325,7 +332,7 @@ def test_bad_inputs_raise_value_errors_naming_the_parameter():
 
 def test_takeoff_lifts_off_near_the_papers_time():
     """GA §5.4: accelerating at 1 m/s² from rest, lift-off at about 2.9 s."""
-    traj = m.takeoff(P, t1=5.0, n_save=501)
+    traj = m.run(P, drives.TakeOff(), t1=5.0, n_save=501)
     assert bool(traj.ok)
     ts, wheel = np.asarray(traj.ts), np.asarray(traj.outputs["wheel"])
     assert wheel[10] > 0.5 * 0.6 * float(P.mass * P.gravity)  # on the wheels at first
@@ -344,7 +351,8 @@ def test_vmap_over_seeds_matches_a_loop():
         kl, kr = jax.random.split(key)
         rail = lambda k: guideway.profiles.random_walk_modules(k, 100.0, 0.05, 3e-3, 15.0)  # noqa: E731
         gw = m.Guideway.seen_by_pads(P, rail(kl), rail(kr))
-        traj = m.cruise(P, gw, V, 3.0, saveat=ts, throw=False, max_steps=20_000)
+        drive = drives.ConstantSpeed(V, start=m.start_on(P, gw))
+        traj = m.run(P, drive, gw, t1=3.0, saveat=ts, throw=False, max_steps=20_000)
         return traj.outputs["cabin_vert_acc"], traj.outputs["cabin_lat_acc"], traj.ok
 
     keys = jax.random.split(jax.random.key(7), 3)

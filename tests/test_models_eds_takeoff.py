@@ -7,6 +7,8 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
+from maglev_jax import drives
+from maglev_jax.control.propulsion import commanded_motion
 from maglev_jax.magnets import halbach
 from maglev_jax.models import eds_takeoff as et
 from maglev_jax.simulate import simulate
@@ -81,7 +83,8 @@ def test_stability_boundary_confirmed_by_simulation():
 
 @pytest.fixture(scope="module")
 def runs():
-    return {b: et.takeoff(et.Params.ga_urban_maglev(b=b), t1=16.0, n_save=3201) for b in (0.0, 2e4)}
+    return {b: et.run(et.Params.ga_urban_maglev(b=b), drives.TakeOff(), t1=16.0, n_save=3201)
+            for b in (0.0, 2e4)}  # fmt: skip
 
 
 def test_takeoff_lifts_off_and_b_decides_oscillation(runs):
@@ -108,7 +111,7 @@ def test_work_energy_balance(runs):
 def test_gradients_through_wheel_contact_are_finite_and_match_fd():
     def x_end(k_wheel):
         p = et.Params.ga_urban_maglev(k_wheel=k_wheel)
-        return et.takeoff(p, t1=3.5, n_save=2).ys[-1, 2]
+        return et.run(p, drives.TakeOff(), t1=3.5, n_save=2).ys[-1, 2]
 
     g = float(jax.grad(x_end)(1e8))
     fd = (float(x_end(1.01e8)) - float(x_end(0.99e8))) / 2e6
@@ -118,15 +121,41 @@ def test_gradients_through_wheel_contact_are_finite_and_match_fd():
 
 def test_bad_input_and_reported_failure():
     with pytest.raises(ValueError, match="v_cruise"):
-        et.Params.ga_urban_maglev(v_cruise=-9.0)
+        drives.TakeOff(v_cruise=-9.0)
     with pytest.raises(ValueError, match="wheel_gap"):
         et.Params.ga_urban_maglev(wheel_gap=0.08)
     with pytest.raises(ValueError, match="lsm_share"):
         et.Params.ga_urban_maglev(lsm_share=1.5)
     with pytest.raises(ValueError, match="drop"):
-        et.initial_state(P, drop=-1.0)
+        et.initial_state(P, drives.TakeOff(), drop=-1.0)
+    with pytest.raises(TypeError, match="args"):
+        et.vector_field(0.0, jnp.zeros(4), P)  # a bare Params is no longer the args
     with pytest.raises(ValueError, match="load|v"):
         et.levitated_gap(P, 0.5)  # too slow to levitate
-    tr = et.takeoff(P, t1=5.0, n_save=11, max_steps=20, throw=False)
+    tr = et.run(P, drives.TakeOff(), t1=5.0, n_save=11, max_steps=20, throw=False)
     assert not bool(tr.ok)
     assert not np.any(np.isnan(np.asarray(tr.ys)))
+
+
+def test_takeoff_drive_is_the_ga_command():
+    """The drive the vector field sees is GA eq. 21's command (control.propulsion), bit for
+    bit, at times before, at and after the kink; its kink is the one jump time."""
+    t = jnp.asarray([-1.0, 0.0, 0.3, 4.5, 9.0, 9.0 + 1e-9, 12.0])
+    x, v = drives.TakeOff()(t)
+    x_ref, v_ref = commanded_motion(t, 1.0, 9.0)
+    np.testing.assert_array_equal(np.asarray(x), np.asarray(x_ref))
+    np.testing.assert_array_equal(np.asarray(v), np.asarray(v_ref))
+    assert [float(j) for j in drives.TakeOff().jump_times] == [9.0]
+
+
+def test_cruise_drive_starts_in_the_levitated_equilibrium():
+    """A ConstantSpeed drive starts at the levitated equilibrium (lift + LSM carry the weight,
+    the thrust's lag balances the drag): the accelerations vanish, and a short run stays there.
+    """
+    drive = drives.ConstantSpeed(9.0, start=5.0)
+    y0 = et.initial_state(P, drive)
+    dy = np.asarray(et.vector_field(0.0, y0, (P, drive, None)))
+    assert abs(dy[1]) < 1e-9 and abs(dy[3]) < 1e-9 and dy[0] == pytest.approx(9.0)
+    tr = et.run(P, drive, t1=1.0, n_save=3)
+    np.testing.assert_allclose(np.asarray(tr.ys[-1, 2]), float(y0[2]), atol=1e-9)
+    np.testing.assert_allclose(np.asarray(tr.ys[-1, 0]), float(y0[0]) + 9.0, atol=1e-6)

@@ -11,6 +11,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
+from maglev_jax import drives
 from maglev_jax.guideway import geometry as ge
 from maglev_jax.magnets import ems
 from maglev_jax.models import intercar_curving as ic
@@ -43,7 +44,7 @@ N_SAVE = 1201
 
 
 def one_run(p, al, speed):
-    return ic.run(p, al, speed, n_save=N_SAVE).outputs
+    return ic.run(p, drives.ConstantSpeed(speed), al, n_save=N_SAVE).outputs
 
 
 @pytest.fixture(scope="module")
@@ -68,14 +69,14 @@ def test_steady_arc_lateral_balance(radius):
     (the acceptance balance), with the reference written from the radius, cant and speed alone."""
     al = ge.CompoundAlignment.kimm_curve(radius, arc_length=120.0)
     speed = ge.KIMM_TEST_SPEED[radius]
-    drive = ic.Drive(speed=speed)
+    drive = drives.ConstantSpeed(speed)
     kp = np.asarray(al.key_points())
     t = (0.5 * (kp[2] + kp[3]) + float(P.car_pitch) / 2) / speed  # train centred on the arc
-    y = ic.quasi_static_state(P, al, drive, t)
-    rates = ic.vector_field(t, y, (P, al, drive))
+    y = ic.quasi_static_state(P, drive, al, t)
+    rates = ic.vector_field(t, y, (P, drive, al))
     for part in ("car", "bogie"):
         np.testing.assert_allclose(rates[part], 0.0, atol=1e-10)  # at rest in the track frame
-    o = ic.outputs(t, y, (P, al, drive))
+    o = ic.outputs(t, y, (P, drive, al))
     mass = 2 * 1.8e4 + 8 * 2400.0
     psi = CANT[radius]
     balance = mass * (speed**2 / radius * math.cos(psi) - 9.80665 * math.sin(psi))
@@ -91,13 +92,13 @@ def test_simulation_settles_to_the_quasi_static_state():
     """Run in from the tangent onto a long arc: the gaps at mid-arc match the Newton solution."""
     al = ge.CompoundAlignment.kimm_curve(180.0, arc_length=200.0)
     speed = ge.KIMM_TEST_SPEED[180.0]
-    drive = ic.Drive(speed=speed)
+    drive = drives.ConstantSpeed(speed)
     kp = np.asarray(al.key_points())
     t = (0.5 * (kp[2] + kp[3]) + float(P.car_pitch) / 2) / speed
-    tr = simulate(ic.vector_field, ic.initial_state(P, al, drive), t, args=(P, al, drive),
+    tr = simulate(ic.vector_field, ic.initial_state(P, drive, al), t, args=(P, drive, al),
                   saveat=jnp.array([t]), outputs=ic.outputs, rtol=1e-8, atol=1e-11,
-                  max_steps=50_000, jump_ts=ic.jump_times(P, al, drive))  # fmt: skip
-    want = ic.outputs(t, ic.quasi_static_state(P, al, drive, t), (P, al, drive))
+                  max_steps=50_000, jump_ts=ic.jump_times(P, drive, al))  # fmt: skip
+    want = ic.outputs(t, ic.quasi_static_state(P, drive, al, t), (P, drive, al))
     np.testing.assert_allclose(tr.outputs["lateral_gap"][-1], want["lateral_gap"], atol=2e-5)
     np.testing.assert_allclose(tr.outputs["yaw_rate"][-1], speed / 180.0, rtol=1e-4)
 
@@ -107,11 +108,11 @@ def test_ems_lateral_stiffness_is_eq_11_linearised():
     5 linearised, F_res ≈ −F_em·2Δy/(π w_m), with the current that makes eq. 10's vertical force
     F_em·(1 + 2z0/(π w_m)) carry the bogie's load W."""
     al = ge.CompoundAlignment.straight()
-    drive = ic.Drive(speed=10.0)
-    y = ic.initial_state(P, al, drive)
+    drive = drives.ConstantSpeed(10.0)
+    y = ic.initial_state(P, drive, al)
     dy = 1e-5
     y["bogie"] = y["bogie"].at[:, 0].set(dy)
-    o = ic.outputs(0.0, y, (P, al, drive))
+    o = ic.outputs(0.0, y, (P, drive, al))
     w = (2400.0 + 1.8e4 / 4) * float(P.gravity)
     k = 2 * w / (math.pi * ic.POLE_WIDTH + 2 * 0.008)
     np.testing.assert_allclose(o["ems_lateral_force"], -k * dy, rtol=1e-6)
@@ -137,7 +138,7 @@ def test_mirrored_curve_mirrors_the_response(runs):
 
 def test_vmapped_runs_match_a_single_run(runs):
     al, speed = CASES["R180"]
-    single = ic.run(P, al, speed, n_save=N_SAVE).outputs
+    single = ic.run(P, drives.ConstantSpeed(speed), al, n_save=N_SAVE).outputs
     # the batched adaptive solve may accept other steps: agreement at the solver's tolerance
     for name, scale in (("yaw_acc", 0.03), ("lateral_gap", 3e-3)):
         np.testing.assert_allclose(runs["R180"][name][1], single[name], rtol=0, atol=1e-5 * scale)
@@ -207,7 +208,7 @@ def test_gradient_of_rms_yaw_matches_finite_differences():
 
     def rms_yaw(theta):
         p = eqx.tree_at(lambda q: (q.damper_c, q.damper_force_max), P, (theta[0], theta[1]))
-        ya = ic.run(p, al, 40 / 3.6, n_save=301, tail=10.0).outputs["yaw_acc"]
+        ya = ic.run(p, drives.ConstantSpeed(40 / 3.6), al, n_save=301, tail=10.0).outputs["yaw_acc"]
         return jnp.sqrt(jnp.mean(ya**2))
 
     theta = jnp.array([3e5, 8e3])
@@ -226,9 +227,11 @@ def test_gradient_of_rms_yaw_matches_finite_differences():
 def test_bad_input():
     al = ge.CompoundAlignment.kimm_curve(180.0)
     with pytest.raises(ValueError, match="speed"):
-        ic.run(P, al, 0.0)
+        ic.run(P, drives.Standing(), al)
     with pytest.raises(ValueError, match="speed"):
-        ic.Drive(speed=-3.0)
+        drives.ConstantSpeed(-3.0)
+    with pytest.raises(TypeError, match="args.excitation"):
+        ic.run(P, drives.ConstantSpeed(10.0), None)
     with pytest.raises(ValueError, match="radius"):
         ge.CompoundAlignment.curve(-60.0, arc_length=50.0)
     with pytest.raises(ValueError, match="longer than the curve allows"):

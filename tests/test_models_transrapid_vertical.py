@@ -11,6 +11,8 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
+from maglev_jax import drives
+from maglev_jax.constants import STANDARD_GRAVITY
 from maglev_jax.guideway import girders as gi
 from maglev_jax.magnets import transrapid as mt
 from maglev_jax.models import transrapid_vertical as tv
@@ -35,14 +37,14 @@ def eig_off(p):
 def test_preset_values(p, eig_off):
     """F̄ = 60 t·g/8; bearing stiffness from 40 µm under the middle section's three magnet loads;
     63 / 100 Hz; car body heave below 1 Hz (paper §2.1.1)."""
-    np.testing.assert_allclose(p.nominal_magnet_force, 60e3 * 9.81 / 8, rtol=1e-14)
+    np.testing.assert_allclose(p.nominal_magnet_force, 60e3 * STANDARD_GRAVITY / 8, rtol=1e-14)
     np.testing.assert_allclose(p.middle_section_mass, 60e3, rtol=1e-14)
     k = 3 * float(p.nominal_magnet_force) / (2 * 40e-6)
     np.testing.assert_allclose(p.girders.bearing_stiffness, k, rtol=1e-14)
     np.testing.assert_allclose(gi.rigid_natural_frequencies_hz(p.girders), [63.19, 100.04],
                                atol=0.01)  # fmt: skip
     F0, M0 = tv.reference_loads(p)
-    np.testing.assert_allclose(F0, 35e3 * 9.81, rtol=1e-14)
+    np.testing.assert_allclose(F0, 35e3 * STANDARD_GRAVITY, rtol=1e-14)
     np.testing.assert_allclose(M0, (9.3 / 2 - 4.25) * 3 * float(p.nominal_magnet_force) / 2)
     # vehicle modes with the train far from the dynamic girders
     lam = eig_off
@@ -57,8 +59,8 @@ def test_static_foundation_forces_add_up_to_the_weight(p):
     geom = mt.MagnetGeometry.transrapid()
     x_c = 13.95  # the 71.3 m train centred on the three 9.3 m girders
     y = tv.static_state(p, x_c)
-    drive = tv.Drive(speed=1.0, x0=x_c)
-    out = tv.outputs(0.0, y, (p, drive))
+    drive = drives.ConstantSpeed(1.0, start=x_c)
+    out = tv.outputs(0.0, y, (p, drive, None))
     # equilibrium: the accelerations vanish
     assert np.max(np.abs(np.asarray(tv._rhs(p, x_c, 0.0, y))[12:])) < 1e-10
     x_i = np.asarray(tv.magnet_positions(p, x_c))
@@ -115,7 +117,7 @@ def test_forces_continuous_across_girder_joints(p):
     x = jnp.asarray(np.arange(-35.6, -33.6, 5e-4))  # the front two magnets cross joint 0
 
     def loads(xc):
-        o = tv.outputs(0.0, y, (p, tv.Drive(speed=1.0, x0=xc)))
+        o = tv.outputs(0.0, y, (p, drives.ConstantSpeed(1.0, start=xc), None))
         return jnp.concatenate([o["girder_load"], o["girder_moment"]])
 
     L = np.asarray(jax.jit(jax.vmap(loads))(x))
@@ -137,11 +139,13 @@ def test_forces_continuous_across_girder_joints(p):
 
 def test_bad_input_fails_clearly(p):
     with pytest.raises(ValueError, match="speed"):
-        tv.Drive(speed=0.0, x0=0.0)
+        tv.run(p, drives.Standing(0.0))
     with pytest.raises(ValueError, match="speed"):
-        tv.Drive(speed=-10.0, x0=0.0)
+        drives.ConstantSpeed(-10.0)
     with pytest.raises(ValueError, match="speed"):
-        tv.cross(p, -1.0)
+        tv.crossing(p, -1.0)
+    with pytest.raises(TypeError, match="args.drive"):
+        tv.vector_field(0.0, jnp.zeros(24), (p, drives.TakeOff(), None))
     with pytest.raises(ValueError, match="section_length"):
         tv.Params.transrapid(section_length=20.0)  # eight 3.1 m magnets do not fit
     with pytest.raises(ValueError, match="section_length"):
@@ -171,7 +175,7 @@ def passes(p):
     def run(speed, damping_factor):
         q = eqx.tree_at(lambda r: r.girders.bearing_damping, p,
                         p.girders.bearing_damping * damping_factor)  # fmt: skip
-        tr = tv.cross(q, speed, n_save=4096, throw=False)
+        tr = tv.run(q, tv.crossing(q, speed), n_save=4096, throw=False)
         return tr, tv.vibration_amplitudes(q, tr, speed)
 
     cases = [(v, 1.0) for v in SPEEDS_KMH] + [(100.0, 0.5), (100.0, 2.0)]

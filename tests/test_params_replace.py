@@ -9,6 +9,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
+from maglev_jax import drives
 from maglev_jax._params import ParamModule
 from maglev_jax.control import ems as cems
 from maglev_jax.guideway import geometry, girders
@@ -30,14 +31,14 @@ CASES = {
     "heave2dof.Params": (heave2dof.Params.ga_urban_maglev, "k2", -1.0, "k2 must be"),
     "active_heave.Params": (active_heave.Params.nagai_lab, "c2", -1.0, "c2 must be"),
     "eds_rigid6dof.Params": (eds_rigid6dof.Params.ga_urban_maglev, "lsm_share", 1.5, "lsm_share"),
-    "eds_rigid6dof.Command": (lambda: eds_rigid6dof.Command.cruise_at(10.0), "accel", 0.0, "accel"),
+    "drives.TakeOff": (drives.TakeOff, "accel", 0.0, "accel"),
     "eds_takeoff.Params": (eds_takeoff.Params.ga_urban_maglev, "mass", -1.0, "mass must be"),
     "ems_switch.Params": (ems_switch.Params.korea_urban, "k_air_z", 0.0, "k_air_z must be"),
-    "ems_switch.Drive": (lambda: ems_switch.Drive(front0=0.0, speed=1.0), "speed", -1.0, "speed"),
+    "ems_switch.Shaker": (lambda: ems_switch.Shaker(amplitude=1e4), "amplitude", -1.0, "amplitude"),
     "intercar_curving.Params": (intercar_curving.Params.kimm_urban, "car_end", 7.0, "car_end"),
-    "intercar_curving.Drive": (lambda: intercar_curving.Drive(speed=10.0), "speed", 0.0, "speed"),
+    "drives.ConstantSpeed": (lambda: drives.ConstantSpeed(10.0), "speed", -1.0, "speed"),
     "transrapid_vertical.Params": (tv.Params.transrapid, "section_length", 1.0, "section_length"),
-    "transrapid_vertical.Drive": (lambda: tv.Drive(speed=10.0, x0=0.0), "x0", np.nan, "x0"),
+    "drives.ConstantSpeed.start": (lambda: drives.ConstantSpeed(10.0), "start", np.nan, "start"),
     "EMSMagnetParams": (mems.EMSMagnetParams.korea_urban, "N", -5.0, "N must be"),
     "HalbachParams": (halbach.HalbachParams.ga_urban_maglev, "f", 2.0, "f must"),
     "MagnetGeometry": (mt.MagnetGeometry.transrapid, "edge_width", 10.0, "main_pole_width"),

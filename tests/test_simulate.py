@@ -51,7 +51,7 @@ def test_lsim_agrees_with_diffrax_on_same_input():
         heave2dof.vector_field,
         jnp.zeros(4),
         t[-1],
-        args=(p, guideway),
+        args=(p, None, guideway),
         saveat=t,
         outputs=heave2dof.outputs,
         rtol=1e-11,
@@ -90,7 +90,7 @@ def test_cubic_model_matches_scipy_solve_ivp():
         heave2dof.vector_field,
         jnp.zeros(4),
         3.0,
-        args=(p, Sine(amp, w)),
+        args=(p, None, Sine(amp, w)),
         saveat=ts,
         rtol=1e-10,
         atol=1e-13,
@@ -119,7 +119,7 @@ def test_cubic_model_conserves_energy_without_damping():
 
     y0 = jnp.array([4e-3, -2e-3, 0.0, 0.05])
     traj = simulate(
-        heave2dof.vector_field, y0, 2.0, args=(p, Still()), n_save=201, rtol=1e-11, atol=1e-14
+        heave2dof.vector_field, y0, 2.0, args=(p, None, Still()), n_save=201, rtol=1e-11, atol=1e-14
     )
     e = np.asarray(energy(traj.ys))
     np.testing.assert_allclose(e, e[0], rtol=1e-8)
@@ -144,7 +144,7 @@ def test_cubic_tends_to_linear_at_small_amplitude():
             heave2dof.vector_field,
             jnp.zeros(4),
             2.0,
-            args=(p, Sine(amp, 30.0)),
+            args=(p, None, Sine(amp, 30.0)),
             saveat=ts,
             outputs=heave2dof.outputs,
             rtol=1e-10,
@@ -168,17 +168,18 @@ def test_new_tolerances_and_parameters_do_not_recompile():
     ts = jnp.linspace(0, 0.5, 11)
     for rtol, k2 in ((1e-6, 3.3e5), (1e-8, 3.0e5), (1e-7, 2.0e5)):
         p = eqx.tree_at(lambda q: q.k2, heave2dof.Params.ga_urban_maglev(), k2)
-        simulate(vf, jnp.zeros(4), 0.5, args=(p, Sine(1e-3, 10.0)), saveat=ts, rtol=rtol)
+        simulate(vf, jnp.zeros(4), 0.5, args=(p, None, Sine(1e-3, 10.0)), saveat=ts, rtol=rtol)
     n_first = len(traces)
     assert n_first > 0
     p = heave2dof.Params.ga_urban_maglev()
-    simulate(vf, jnp.zeros(4), 0.7, args=(p, Sine(2e-3, 12.0)), saveat=ts, rtol=3e-7, atol=1e-8)
+    simulate(vf, jnp.zeros(4), 0.7, args=(p, None, Sine(2e-3, 12.0)), saveat=ts, rtol=3e-7,
+             atol=1e-8)  # fmt: skip
     assert len(traces) == n_first  # no new trace after the first call
 
 
 def test_solver_failure_reported_or_raised():
     p = heave2dof.Params.ga_urban_maglev()
-    kw = dict(args=(p, Sine(1e-3, 50.0)), n_save=5, max_steps=3)
+    kw = dict(args=(p, None, Sine(1e-3, 50.0)), n_save=5, max_steps=3)
     traj = simulate(heave2dof.vector_field, jnp.zeros(4), 1.0, throw=False, **kw)
     assert not bool(traj.ok)
     with pytest.raises(Exception, match="max_steps|maximum number of solver steps"):
@@ -194,7 +195,7 @@ def test_vmap_over_amplitudes_equals_loop():
             heave2dof.vector_field,
             jnp.zeros(4),
             1.0,
-            args=(p, Sine(amp, 40.0)),
+            args=(p, None, Sine(amp, 40.0)),
             saveat=ts,
             outputs=heave2dof.outputs,
             throw=False,
@@ -207,7 +208,7 @@ def test_vmap_over_amplitudes_equals_loop():
 
 def test_bad_input():
     p = heave2dof.Params.ga_urban_maglev()
-    args = (p, Still())
+    args = (p, None, Still())
     with pytest.raises(ValueError, match="t1"):
         simulate(heave2dof.vector_field, jnp.zeros(4), 0.0, args=args, n_save=3)
     with pytest.raises(ValueError, match="rtol"):

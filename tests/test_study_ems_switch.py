@@ -43,24 +43,24 @@ def test_resonance_dwell_matches_coupled_linearisation():
     ratio predicts, not the bare girder's."""
     import jax
 
+    from maglev_jax import drives
     from maglev_jax.guideway import girders
     from maglev_jax.models import ems_switch as es
     from maglev_jax.simulate import simulate
 
     mod = load("ems_switch_resonance")
     p = es.Params.korea_urban()
-    still = es.Drive(front0=mod.FRONT, speed=0.0)
-    settle = simulate(es.vector_field, es.initial_state(p, still), 3.0, args=(p, still),
+    still = drives.Standing(mod.FRONT)
+    settle = simulate(es.vector_field, es.initial_state(p, still), 3.0, args=(p, still, None),
                       n_save=2, rtol=1e-6, atol=1e-9, throw=False)  # fmt: skip
     y0 = jax.tree.map(lambda a: a[-1], settle.ys)
     j = p.girders.names.index("seg2_vertical_1")
     m = mod.coupled_modes(p, still, y0)[j]
     zeta_bare = float(girders.damping_ratios(p.girders)[j])
     assert 11.0 < m["coupled_hz"] < 12.8 and m["coupled_damping_ratio"] > 2 * zeta_bare
-    dwell = es.Drive(front0=mod.FRONT, speed=0.0, shaker_amplitude=mod.AMPLITUDE,
-                     shaker_f0_hz=m["coupled_hz"], shaker_rate_hz_s=0.0)  # fmt: skip
-    tr = simulate(es.vector_field, y0, 4.0, args=(p, dwell), n_save=4001, rtol=1e-6, atol=1e-9,
-                  throw=False)  # fmt: skip
+    dwell = es.Shaker(amplitude=mod.AMPLITUDE, f0_hz=m["coupled_hz"], rate_hz_s=0.0)
+    tr = simulate(es.vector_field, y0, 4.0, args=(p, still, dwell), n_save=4001, rtol=1e-6,
+                  atol=1e-9, throw=False)  # fmt: skip
     q = np.asarray(tr.ys["q"][:, j])
     tail = q[-1000:]  # the last second, after five time constants 1/(ζω)
     amp = 0.5 * (tail.max() - tail.min())
