@@ -144,12 +144,14 @@ def test_parameter_module_fields_document_their_units(qualname, cls):
 
 
 MODEL_FILES = sorted(
-    p.stem for p in (ROOT / "maglev_jax" / "models").glob("*.py") if not p.stem.startswith("_")
+    p.stem if p.suffix == ".py" else p.name
+    for p in (ROOT / "maglev_jax" / "models").iterdir()
+    if not p.name.startswith("_") and (p.suffix == ".py" or (p / "__init__.py").exists())
 )
 
 
 def test_every_model_file_is_exported():
-    assert sorted(maglev_jax.models.__all__) == MODEL_FILES
+    assert sorted(set(maglev_jax.models.__all__) - {"Args"}) == MODEL_FILES
 
 
 @pytest.mark.parametrize("name", MODEL_FILES)

@@ -8,6 +8,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
+from maglev_jax.constants import STANDARD_GRAVITY
 from maglev_jax.guideway import girders as gi
 
 # Table 5 frequencies [Hz] in eq. 21's order (the long span's 2nd lateral mode excluded)
@@ -335,7 +336,7 @@ def rigid_state_matrix(g):
 def test_rigid_bearing_stiffness_from_40um(rigid):
     """PAPERS.md §3: the bearings compress 40 µm under the full vehicle load (3 magnets of the
     60 t middle section on a girder); a centred static load of that size gives exactly 40 µm."""
-    load = 3 * 7500.0 * 9.81
+    load = 3 * 7500.0 * STANDARD_GRAVITY
     k = gi.bearing_stiffness_from_compression(load, 40e-6)
     np.testing.assert_allclose(k, load / 80e-6, rtol=1e-15)
     np.testing.assert_allclose(rigid.bearing_stiffness, k, rtol=1e-15)
@@ -356,7 +357,7 @@ def test_rigid_eigenfrequencies_match_closed_form_and_paper(rigid):
     undamped = gi.RigidGirders.transrapid(damping_ratio=0.0, n_girders=1)
     lam = np.linalg.eigvals(rigid_state_matrix(undamped))
     f = np.sort(np.abs(lam.imag))[::2] / (2 * math.pi)
-    k, m, I, a = 2.7590625e9, 35e3, 35e3 * 9.3**2 / 12, 4.25
+    k, m, I, a = 2.7581203125e9, 35e3, 35e3 * 9.3**2 / 12, 4.25
     closed = np.array([math.sqrt(2 * k / m), math.sqrt(2 * k * a * a / I)]) / (2 * math.pi)
     np.testing.assert_allclose(f, closed, rtol=1e-10)
     np.testing.assert_allclose(gi.rigid_natural_frequencies_hz(rigid), closed, rtol=1e-12)

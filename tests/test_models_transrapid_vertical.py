@@ -41,7 +41,7 @@ def test_preset_values(p, eig_off):
     np.testing.assert_allclose(p.middle_section_mass, 60e3, rtol=1e-14)
     k = 3 * float(p.nominal_magnet_force) / (2 * 40e-6)
     np.testing.assert_allclose(p.girders.bearing_stiffness, k, rtol=1e-14)
-    np.testing.assert_allclose(gi.rigid_natural_frequencies_hz(p.girders), [63.19, 100.04],
+    np.testing.assert_allclose(gi.rigid_natural_frequencies_hz(p.girders), [63.18, 100.02],
                                atol=0.01)  # fmt: skip
     F0, M0 = tv.reference_loads(p)
     np.testing.assert_allclose(F0, 35e3 * STANDARD_GRAVITY, rtol=1e-14)

@@ -177,12 +177,13 @@ def _rests(drive) -> bool:
     return is_concrete(drive.speed) and float(drive.speed) == 0.0
 
 
-def initial_state(p: Params, drive, excitation=None, *, drop=1e-3) -> jax.Array:
+def initial_state(params: Params, drive, excitation=None, *, drop=1e-3) -> jax.Array:
     """The state at t = 0 [m, m/s, m, m/s]. A take-off (``drives.TakeOff()``: the GA command)
     or a standing drive: at rest at ``drive.start``, ``drop`` [m] above the wheels' contact
     (GA §5.3: "dropped slightly onto the wheels"). A cruise (``ConstantSpeed`` at V > 0): the
     levitated equilibrium at V (:func:`levitated_gap`), lagging the command by drag/a so that
     the thrust balances the drag. ``excitation`` must be ``None`` (this model has none)."""
+    p = params
     _args((p, drive, excitation))
     if _rests(drive):
         check_positive("drop", drop, allow_zero=True, unit="m")
@@ -201,7 +202,7 @@ def levitated_gap(p: Params, v) -> jax.Array:
     return halbach.equilibrium_gap(p.magnets, v, (1.0 - p.lsm_share) * p.mass * p.gravity)
 
 
-def run(p: Params, drive, excitation=None, *, t1=None, n_save=3001, drop=1e-3,
+def run(params: Params, drive, excitation=None, *, t1=None, n_save=3001, drop=1e-3,
         **simulate_kwargs) -> Trajectory:  # fmt: skip
     """Simulate the model along ``drive`` (``drives.TakeOff()``: the GA take-off from rest on
     the wheels, 1 m/s² to 9 m/s; a ``ConstantSpeed``: cruise) from :func:`initial_state`
@@ -210,6 +211,7 @@ def run(p: Params, drive, excitation=None, *, t1=None, n_save=3001, drop=1e-3,
     units); ``drive.jump_times`` (the command's kink at t_c = v_cruise/accel) go to
     ``jump_ts``. Integrated with diffrax; extra keyword arguments go to ``simulate`` (rtol,
     atol, throw, solver...)."""
+    p = params
     args = _args((p, drive, excitation))
     t1 = 15.0 if t1 is None else t1
     check_positive("t1", t1, unit="s")

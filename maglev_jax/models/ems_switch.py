@@ -212,8 +212,9 @@ def _args(args) -> drives.Args:
 
 
 def state_names(params: Params) -> dict:
-    """The state's layout: ``{leaf: shape}`` of the state dict (module docstring); the girder
-    modes and the controller's order depend on ``params``."""
+    """The state's layout: ``{leaf: shape}`` of the state dict (module docstring; shapes in
+    entries [-], the leaves' units there); the girder modes and the controller's order depend
+    on ``params``. Source: our reduction of the paper's model (PAPERS.md §5)."""
     nc = _controller(params).n_states
     nm = params.girders.n_modes
     return {"bogie": (N_BOGIES, 6), "cabin": (2, 8), "current": (N_BOGIES,),
@@ -240,7 +241,7 @@ def static_loads(p: Params, drive: drives.ConstantSpeed):
     return s_pt, jnp.full(s_pt.shape, p.bogie_load / 2)
 
 
-def initial_state(p: Params, drive, excitation=None, *, settled: bool = True) -> dict:
+def initial_state(params: Params, drive, excitation=None, *, settled: bool = True) -> dict:
     """Levitated at rest at the target gap on the rails where the vehicle stands at t = 0: each
     bogie on the chord of its two magnet points (lateral position, yaw) and lowered with the
     girders' deflection, each cabin on the mean line of its bogies. With ``settled`` the girders
@@ -250,6 +251,7 @@ def initial_state(p: Params, drive, excitation=None, *, settled: bool = True) ->
     ``current`` [A] (:attr:`Params.nominal_current`), modal coordinates ``q`` [m] (unit modal
     amplitude: mode shapes sin(nπx/ℓ), PAPERS.md §5, eqs. 17–21). ``drive`` as in
     :func:`vector_field`; the shaker (``excitation``) is off at t = 0."""
+    p = params
     _args((p, drive, excitation))
     nc = _controller(p).n_states
     z = jnp.zeros(()) + 0.0 * drive.speed
@@ -441,7 +443,7 @@ def _standing(drive) -> bool:
     return is_concrete(drive.speed) and float(drive.speed) == 0.0
 
 
-def run(p: Params, drive, excitation=None, *, t1=None, n_save: int = 801, **simulate_kwargs):
+def run(params: Params, drive, excitation=None, *, t1=None, n_save: int = 801, **simulate_kwargs):
     r"""Simulate the vehicle along ``drive`` with the shaker ``excitation`` (or none) from
     :func:`initial_state`, integrated with diffrax (``simulate``); ``n_save`` saved times,
     outputs of :func:`outputs`.
@@ -455,6 +457,7 @@ def run(p: Params, drive, excitation=None, *, t1=None, n_save: int = 801, **simu
       to :func:`maglev_jax.simulate.simulate`. ``drive.jump_times`` (none at constant speed)
       go to ``jump_ts``.
     """
+    p = params
     args = _args((p, drive, excitation))
     standing = _standing(drive)
     if t1 is None:

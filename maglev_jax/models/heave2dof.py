@@ -234,7 +234,8 @@ def cubic_primary_coefficients(k1, wavelength=GA_HALBACH_WAVELENGTH):
 def primary_force(params: Params, delta, delta_rate):
     r"""Primary force on the magnet frame [N]: −(k1 δ + k12 δ² + k13 δ³) − c1 δ̇.
 
-    ``delta`` = z1 − r [m] (gap variation), ``delta_rate`` its rate [m/s].
+    ``delta`` = z1 − r [m] (gap variation), ``delta_rate`` its rate [m/s]. Source: the cubic
+    primary of GA §3.3 (:func:`cubic_primary_coefficients`).
     """
     p = params
     return -(p.k1 * delta + p.k1_2 * delta**2 + p.k1_3 * delta**3) - p.c1 * delta_rate
@@ -297,7 +298,7 @@ def vector_field(t, y, args):
 def outputs(t, y, args) -> dict:
     """Named outputs at time t (module docstring: ``carbody_acc`` [m/s²], ``carbody_disp``,
     ``gap``, ``stroke`` [m]) for :func:`maglev_jax.simulate.simulate`; ``args`` as
-    :func:`vector_field`."""
+    :func:`vector_field`. Source: GA eqs. 5, 8."""
     args = _args(args)
     r, rdot = _guideway(t, args)
     _, a2 = _accelerations(y, r, rdot, args.params)

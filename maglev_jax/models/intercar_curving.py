@@ -418,11 +418,12 @@ def outputs(t, y, args) -> dict:
     }
 
 
-def initial_state(p: Params, drive, excitation) -> dict:
+def initial_state(params: Params, drive, excitation=None) -> dict:
     """Every body centred on the track, aligned with its tangent and turning with it (yaw rate
     V·κ at its reference point) at t = 0; all other rates zero [m, rad, m/s, rad/s]. On a
     tangent this is the exact equilibrium (Source: assumed — the runs start on the entry
     tangent, PAPERS.md §4). ``excitation`` is the alignment (:func:`vector_field`)."""
+    p = params
     p, drive, al = _args((p, drive, excitation))
     s_car, s_bog = _reference_positions(p, drive, 0.0)
     z = 0.0 * drive.speed
@@ -449,9 +450,9 @@ def run_time(p: Params, drive, al: geometry.CompoundAlignment, tail=20.0) -> jax
 
 
 def run(
-    p: Params,
+    params: Params,
     drive,
-    excitation,
+    excitation=None,
     *,
     t1=None,
     n_save: int = 1001,
@@ -474,6 +475,7 @@ def run(
     ``jacfwd`` with ``adjoint=diffrax.ForwardMode()``). Further keyword arguments go to
     :func:`maglev_jax.simulate.simulate`. The speed must be > 0 (``ValueError``, for concrete
     values)."""
+    p = params
     args = _args((p, drive, excitation))
     al = args.excitation
     t1 = run_time(p, drive, al, tail) if t1 is None else t1

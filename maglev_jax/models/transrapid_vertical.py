@@ -376,11 +376,12 @@ def outputs(t, y, args) -> dict:
     }
 
 
-def initial_state(p: Params, drive, excitation=None) -> jax.Array:
+def initial_state(params: Params, drive, excitation=None) -> jax.Array:
     r"""The static equilibrium of the unloaded guideway and the levitated vehicle: zeros
     [m, rad, m/s, rad/s], shape (2·(6 + 2n),), whatever the drive (the train starts off the
     dynamic girders: :func:`crossing`, :func:`pass_span`). Source: the coordinates' definition
     (paper §3.3)."""
+    p = params
     _args((p, drive, excitation))
     return jnp.zeros(2 * (N_VEHICLE_DOFS + 2 * p.girders.n_girders))
 
@@ -422,7 +423,7 @@ def crossing(p: Params, speed) -> drives.ConstantSpeed:
     return drives.ConstantSpeed(speed, start=pass_span(p)[0])
 
 
-def run(p: Params, drive, excitation=None, *, t1=None, n_save: int = 4096, settle=0.3,
+def run(params: Params, drive, excitation=None, *, t1=None, n_save: int = 4096, settle=0.3,
         **simulate_kwargs):  # fmt: skip
     r"""Simulate the train along ``drive`` (a ``ConstantSpeed`` at v > 0; :func:`crossing`
     gives one full pass) from :func:`initial_state` to ``t1`` [s]. ``t1=None``: until the
@@ -434,6 +435,7 @@ def run(p: Params, drive, excitation=None, *, t1=None, n_save: int = 4096, settl
     :func:`~maglev_jax.simulate.simulate`; ``drive.jump_times``, none at constant speed, to
     ``jump_ts``). ``vmap``-able over the speed and the parameters. Source: paper §4.4, §5 (one
     transfer of the train)."""
+    p = params
     args = _args((p, drive, excitation))
     check_positive("drive.speed", drive.speed, unit="m/s")  # skipped for traced speeds (vmap)
     if t1 is None:

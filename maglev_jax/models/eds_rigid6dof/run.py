@@ -10,6 +10,7 @@ import numpy as np
 
 from ... import drives
 from ..._checks import check_positive, is_concrete
+from ...simulate import simulate
 from .dynamics import _unpack, outputs, vector_field
 from .forces import _guideway_samples, point_positions
 from .guideway import Guideway
@@ -83,7 +84,8 @@ def initial_state(params: Params, drive, excitation=None, *, drop=1e-3) -> jax.A
 def start_on(params: Params, guideway: Guideway) -> float:
     """The first commanded start position [m] (``drive.start``) with every force and LSM point
     on every profile of ``guideway`` (5 cm inside its start): the start of a cruise over the
-    whole of a guideway. ``ValueError`` for a traced pad layout."""
+    whole of a guideway. ``ValueError`` for a traced pad layout. Source: assumed (our start-up
+    choice, GA §5.3's layout)."""
     extent = _extent(params)
     if extent is None:
         raise ValueError("start_on: the pad layout (pad_x, pad_length) must be concrete")
@@ -139,7 +141,7 @@ def run(params: Params, drive, excitation=None, *, t1=None, n_save: int = 801, d
     take-off's kink) go to ``jump_ts``. Keyword arguments go to ``simulate`` (``throw`` as
     there).
     """
-    from ..simulate import simulate
+
 
     args = _unpack((params, drive, excitation))
     guideway = args.excitation
