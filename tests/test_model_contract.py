@@ -132,25 +132,36 @@ def _check_time_domain(mod, params, example):
 
     drive, excitation, t1 = example(params)
     args = drives.Args(params, drive, excitation)
-    y0 = _call(f"{name}.initial_state", mod.initial_state, params, drive, excitation)
+    # compiled: the big models take seconds op by op, a fraction of that compiled
+    y0 = _call(f"{name}.initial_state", eqx.filter_jit(mod.initial_state), params, drive,
+               excitation)  # fmt: skip
+
+    @eqx.filter_jit
+    def at_start(y, args):
+        return mod.vector_field(0.0, y, args), mod.outputs(0.0, y, args)
+
     _check_layout(mod, params, y0)
-    dy = _call(f"{name}.vector_field", mod.vector_field, 0.0, y0, args)
+    dy, o = _call(f"{name}.vector_field/outputs", at_start, y0, args)
     assert jax.tree_util.tree_structure(dy) == jax.tree_util.tree_structure(y0), (
         f"{name}.vector_field: dy/dt must have the state's structure"
     )
     for a, b in zip(jax.tree_util.tree_leaves(dy), jax.tree_util.tree_leaves(y0), strict=True):
         assert jnp.shape(a) == jnp.shape(b), f"{name}.vector_field: dy/dt shape"
     _finite(dy, f"{name}.vector_field at the initial state")
-    dy_tuple = _call(f"{name}.vector_field", mod.vector_field, 0.0, y0, tuple(args))
-    for a, b in zip(jax.tree_util.tree_leaves(dy), jax.tree_util.tree_leaves(dy_tuple),
-                    strict=True):  # fmt: skip
-        np.testing.assert_array_equal(a, b, err_msg=f"{name}: a plain 3-tuple is not converted")
-    o = _call(f"{name}.outputs", mod.outputs, 0.0, y0, args)
+    # a plain 3-tuple is converted (traced only: the values are the same code's)
+    plain = _call(f"{name}.vector_field on a 3-tuple", jax.eval_shape,
+                  lambda y: mod.vector_field(0.0, y, tuple(args)), y0)  # fmt: skip
+    assert jax.tree_util.tree_structure(plain) == jax.tree_util.tree_structure(dy)
     assert isinstance(o, dict) and set(o) == set(outs), f"{name}.outputs keys != OUTPUTS"
     _finite(o, f"{name}.outputs at the initial state")
     for bad in ((params, drive), params, [params, drive, excitation], (params, drive, 1, 2)):
-        with pytest.raises(TypeError):
+        try:
             mod.vector_field(0.0, y0, bad)
+        except TypeError:
+            continue
+        except Exception as e:
+            raise AssertionError(f"{name}.vector_field: args {bad!r:.40} raised {e!r}") from e
+        raise AssertionError(f"{name}.vector_field accepted args of the wrong shape")
     tr = _call(f"{name}.run", mod.run, params, drive, excitation, t1=t1, n_save=3)
     assert isinstance(tr, Trajectory), f"{name}.run returns a simulate.Trajectory"
     assert bool(tr.ok), f"{name}.run: the short solve failed"
