@@ -7,8 +7,9 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from maglev_jax import lti
+from maglev_jax import drives, guideway, lti
 from maglev_jax.models import heave2dof
+from maglev_jax.simulate import simulate
 
 OMEGA = 2 * np.pi * np.geomspace(0.05, 100.0, 301)
 
@@ -143,3 +144,39 @@ def test_params_constructible_from_traced_values():
     loop = [acc_at_5hz(k, 2.8e4) for k in k2s]
     np.testing.assert_allclose(vm, loop, rtol=1e-12)
     assert np.all(np.isfinite(jax.grad(acc_at_5hz, argnums=(0, 1))(3.3e5, 2.8e4)))
+
+
+def test_run_over_a_profile_matches_the_traverse_and_lsim():
+    """``run`` with a Profile looked up at the drive's position gives the trajectory of a
+    ``Traverse`` callable (the same road, another lookup path) and, the model being linear, of
+    ``lti.lsim`` on the sampled profile; ``t1=None`` runs to the profile's end."""
+    p = heave2dof.Params.ga_urban_maglev()
+    prof = guideway.profiles.random_walk_modules(jax.random.key(3), 40.0, 0.05, 3e-3, 15.0)
+    drive = drives.ConstantSpeed(20.0, start=2.0)
+    ts = jnp.linspace(0.0, 1.0, 1001)
+    tr = heave2dof.run(p, drive, prof, t1=1.0, saveat=ts)
+    road = guideway.profiles.Traverse(prof, 20.0, x_start=2.0)
+    ref = simulate(heave2dof.vector_field, heave2dof.initial_state(p, None, road), 1.0,
+                   args=(p, None, road), saveat=ts, outputs=heave2dof.outputs, rtol=1e-8,
+                   atol=1e-11)  # fmt: skip
+    np.testing.assert_allclose(tr.ys, ref.ys, rtol=0, atol=1e-12)
+    r, rdot = prof.sample(20.0, 1e-3, 1001, x_start=2.0)
+    sys = heave2dof.state_space(p).select(outputs="carbody_acc")
+    acc = lti.lsim(sys, jnp.stack([r, rdot], 1), 1e-3, jnp.stack([r[0], r[0], rdot[0], rdot[0]]))
+    scale = float(np.max(np.abs(np.asarray(acc[:, 0]))))
+    np.testing.assert_allclose(tr.outputs["carbody_acc"][200:], acc[200:, 0], atol=0.02 * scale)
+    full = heave2dof.run(p, drive, prof, n_save=3)
+    assert float(full.ts[-1]) == pytest.approx((float(prof.x0) + float(prof.length) - 2.0) / 20.0)
+
+
+def test_args_of_the_wrong_kind_are_type_errors():
+    p = heave2dof.Params.ga_urban_maglev()
+    prof = guideway.profiles.random_walk_modules(jax.random.key(3), 40.0, 0.05, 3e-3, 15.0)
+    with pytest.raises(TypeError, match="args.drive"):
+        heave2dof.vector_field(0.0, jnp.zeros(4), (p, None, prof))  # a Profile needs a drive
+    with pytest.raises(TypeError, match="args.excitation"):
+        heave2dof.vector_field(0.0, jnp.zeros(4), (p, drives.Standing(), 3.0))
+    with pytest.raises(TypeError, match="args must be"):
+        heave2dof.vector_field(0.0, jnp.zeros(4), (p, prof))
+    with pytest.raises(ValueError, match="t1"):
+        heave2dof.run(p, drives.Standing(), None)
