@@ -33,7 +33,8 @@ __all__ = ["Args", "ConstantSpeed", "Standing", "TakeOff", "Drive", "check_args"
 
 
 class ConstantSpeed(ParamModule):
-    r"""Constant speed: :math:`x(t) = x_0 + v t`, ``start`` = x0 [m], ``speed`` = v [m/s] ≥ 0."""
+    r"""Constant speed: :math:`x(t) = x_0 + v t`, ``start`` = x0 [m], ``speed`` = v [m/s] ≥ 0.
+    Source: the constant-speed runs of the papers (PAPERS.md §3–5)."""
 
     speed: jax.Array = eqx.field(converter=as_float)
     """Constant speed v [m/s], ≥ 0 (0: standing)."""
@@ -63,7 +64,8 @@ class ConstantSpeed(ParamModule):
 
 
 class Standing(ConstantSpeed):
-    """Standing still at ``start`` [m] (``speed`` is 0 and may not be set otherwise)."""
+    """Standing still at ``start`` [m] (``speed`` is 0 and may not be set otherwise). Source:
+    the standing-vehicle case of the EMS switch paper (PAPERS.md §5)."""
 
     def __init__(self, start=0.0, speed=0.0):
         self.start = as_float(start)
@@ -117,7 +119,9 @@ Drive = ConstantSpeed | TakeOff
 
 
 class Args(NamedTuple):
-    """``args`` of every time-domain model: ``(params, drive, excitation)`` (docs/contract.md)."""
+    """``args`` of every time-domain model: ``(params, drive, excitation)`` (docs/contract.md);
+    no physical units of its own (its parts carry theirs). Source: the model contract,
+    docs/contract.md (diffrax's ``args``)."""
 
     params: Any
     """The model's ``Params``."""
@@ -130,7 +134,8 @@ class Args(NamedTuple):
 def check_args(args: Any, model: str, params_type: type, *, drives=(ConstantSpeed, TakeOff),
                excitation=(None,)) -> Args:
     """``args`` as an :class:`Args` after checking its three parts' types; ``TypeError`` naming
-    the model, the part and the types it accepts otherwise (trace-time: types are static)."""
+    the model, the part and the types it accepts otherwise (trace-time: types are static);
+    no physical units (a type check). Source: the model contract, docs/contract.md."""
     if not isinstance(args, Args):
         if isinstance(args, tuple) and len(args) == 3:
             args = Args(*args)

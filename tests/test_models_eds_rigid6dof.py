@@ -199,7 +199,7 @@ def test_symmetric_heave_time_domain_matches_two_dof(symmetric_run):
         heave2dof.vector_field,
         jnp.stack([r0, r0, rdot0, rdot0]),
         traj.ts[-1],
-        args=(matched_two_dof(P, V), inp),
+        args=(matched_two_dof(P, V), None, inp),
         saveat=traj.ts,
         outputs=heave2dof.outputs,
         rtol=1e-7,
