@@ -4,6 +4,8 @@ Source: the SI (BIPM SI Brochure, 9th ed., 2019) for the conventional values."""
 
 __all__ = ["STANDARD_GRAVITY"]
 
+__all__ = ["STANDARD_GRAVITY"]
+
 STANDARD_GRAVITY = 9.80665
 """Standard acceleration of gravity g_n [m/s²] (3rd CGPM, 1901; exact by definition)."""
 

@@ -2,7 +2,7 @@ r"""EMS vehicle crossing the curved segmented switch: contact speed, its gradien
 that raises it (EMS switch paper case 2, Figs. 17–20; PAPERS.md §5).
 
 1. Crossings at constant speeds (5–25 km/h) in one batched (``vmap``) call of
-   ``models.ems_switch.cross``: the maximum lateral gap change of any bogie against speed, and the
+   ``models.ems_switch.run``: the maximum lateral gap change of any bogie against speed, and the
    speed at which it reaches the 13.5 mm contact limit (linear interpolation between speeds;
    ``null`` in ``summary.json`` where no speed reaches it, with ``contact_free_up_to_kmh``).
    The pole width w_m of eqs. 10–11 (not in the paper) and the air springs' lateral stiffness
@@ -66,7 +66,7 @@ def sweep_speeds(p, speeds_kmh, n_save):
     """Max |lateral gap change| [m] per speed, every speed in one vmapped call."""
 
     def one(v):
-        tr = es.cross(p, v / 3.6, n_save=n_save, throw=False)
+        tr = es.run(p, es.crossing(v / 3.6), n_save=n_save, throw=False)
         return (
             jnp.max(jnp.abs(tr.outputs["lateral_gap_change"])),
             tr.ok,
@@ -108,7 +108,8 @@ def gradients(p, n_save, fd_names=("k_air_y", "c_air_y", "K_z", "K_g")):
             c_air_y=theta[1],
             controller=p.controller.replace(K_z=theta[2], K_g=theta[3]),
         )
-        return smooth_max_lateral(es.cross(q, TUNE_SPEED_KMH / 3.6, n_save=n_save, throw=False))
+        tr = es.run(q, es.crossing(TUNE_SPEED_KMH / 3.6), n_save=n_save, throw=False)
+        return smooth_max_lateral(tr)
 
     theta0 = jnp.stack([p.k_air_y, p.c_air_y, p.controller.K_z, p.controller.K_g])
     t0 = time.perf_counter()
@@ -134,7 +135,8 @@ def gradients(p, n_save, fd_names=("k_air_y", "c_air_y", "K_z", "K_g")):
 def run_tuning(p, n_save, steps, progress):
     def loss(s):
         return smooth_max_lateral(
-            es.cross(with_springs(p, s), TUNE_SPEED_KMH / 3.6, n_save=n_save, throw=False)
+            es.run(with_springs(p, s), es.crossing(TUNE_SPEED_KMH / 3.6), n_save=n_save,
+                   throw=False)  # fmt: skip
         )
 
     t0 = time.perf_counter()

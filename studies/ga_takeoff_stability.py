@@ -23,7 +23,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from maglev_jax import plotting, study
+from maglev_jax import drives, plotting, study
 from maglev_jax.models import eds_takeoff as et
 from maglev_jax.simulate import simulate
 from maglev_jax.study import check, holds, near, ours_only
@@ -43,7 +43,7 @@ def run_takeoff(n_save):
     for b in B_VALUES:
         p = et.Params.ga_urban_maglev(b=b)
         t0 = time.perf_counter()
-        tr = et.takeoff(p, t1=T_END, n_save=n_save)
+        tr = et.run(p, drives.TakeOff(), t1=T_END, n_save=n_save)
         tr.ys.block_until_ready()
         elapsed = time.perf_counter() - t0
         o = {k: np.asarray(v) for k, v in tr.outputs.items()}

@@ -38,7 +38,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from maglev_jax import plotting, study, tune
+from maglev_jax import drives, plotting, study, tune
 from maglev_jax.guideway import geometry as ge
 from maglev_jax.models import intercar_curving as ic
 
@@ -80,8 +80,8 @@ def make_evaluate(p, stacked, speeds, n_save, adjoint=None):
     speeds, (rtol, atol)) -> {name: (2, n_save, ...)} (compiled once; tolerances are traced)."""
 
     def one(d, al, v, tol):
-        tr = ic.run(with_damper(p, d), al, v, n_save=n_save, rtol=tol[0], atol=tol[1],
-                    throw=False, adjoint=adjoint)  # fmt: skip
+        tr = ic.run(with_damper(p, d), drives.ConstantSpeed(v), al, n_save=n_save, rtol=tol[0],
+                    atol=tol[1], throw=False, adjoint=adjoint)  # fmt: skip
         out = dict(tr.outputs)
         out["ok"] = tr.ok
         return out
