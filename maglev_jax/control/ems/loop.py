@@ -1,149 +1,39 @@
-r"""The gap controller of the Korean urban EMS maglev: a five-state observer fed by the gap sensor
-and the magnet accelerometer, a state-feedback voltage law, and the linear and nonlinear loop of
-one magnet carrying its share of the vehicle (EMS switch paper §2.3, eqs. 14–16, Table 4;
-PAPERS.md §5).
-
-Coordinates and signs
----------------------
-x [m] is the magnet's absolute vertical displacement from its equilibrium, **positive up**
-(towards the rail); r [m] the rail's (guideway's) vertical displacement, positive up; the gap is
-g = z0 + r − x, so Δg = r − x. The attraction F (:func:`maglev_jax.magnets.ems.force`) acts
-upwards on the magnet: m ẍ = F(i, g) − m g_n + f, f [N] an external upward force disturbance.
-The accelerometer signal a is ẍ [m/s²] (its 1 g reading at rest removed; the observer's
-high-pass would remove it anyway).
-
-Observer (our reading of eq. 16)
---------------------------------
-The paper's observer matrices (eq. 16) are unreadable in the source. Its text: the gap sensor
-and the accelerometer feed "five states estimated through an observer"; the observer "restores
-the hidden low frequencies by using the measured gap signal and a high-pass filter for the
-acceleration measurements" (low-frequency accelerations are corrupted by guideway deflection
-and by gravity on slopes); T1–T5 are time constants setting the cut-offs of the high- and
-low-pass filters and V1–V3 damping ratios. We implement the standard structure that matches
-this, with inputs the measured gap deviation g_m = Δg and the acceleration a_m:
-
-.. math::
-
-    \dot q &= (a_m - q)/T_3, & a_{hp} &= a_m - q
-        \quad\text{(accelerometer high-pass, corner } 1/(2πT_3) = 0.51\text{ Hz)}\\
-    \dot{\hat x} &= \hat v + \tfrac{2V_1}{T_1}(-g_m - \hat x), &
-    \dot{\hat v} &= a_{hp} + \tfrac{1}{T_1^2}(-g_m - \hat x)
-        \quad\text{(complementary filter, } 1/(2πT_1) = 0.8\text{ Hz, damping } V_1)\\
-    \dot{\hat g} &= \hat g', &
-    T_4^2\,\dot{\hat g}' &= g_m - \hat g - 2 V_2 T_4\, \hat g'
-        \quad\text{(gap state-variable filter, } 1/(2πT_4) = 720\text{ Hz, damping } V_2)
-
-with the states ``STATES_CTRL`` = (q, x̂, v̂, ĝ, ĝ'). x̂ and v̂ are the magnet's *absolute*
-displacement and velocity: below ≈ 1/T1 they follow −g_m (the rail is taken as still at low
-frequency), above it the double integral of the high-passed acceleration:
-x̂ = [(2V1/T1 s + 1/T1²)(−g_m) + a_hp] / (s² + 2V1/T1 s + 1/T1²). ĝ and ĝ' are the filtered gap
-and gap rate. The observer outputs (``OBSERVER_OUTPUTS``) are â = a_hp, v̂, x̂, ĝ', ĝ: one per
-feedback gain. T2 = 0.01 s, T5 = 0.02 s and V3 = 0.2 have no place in this reading: they are
-kept as fields with the paper's values but unused. (The obvious candidate, a 16 Hz or 8 Hz
-low-pass on the acceleration feedback, cuts the phase margin from 52° to 11° or 4°; on the gap
-rate it would be tolerable, 51°/59°, but would need a sixth state.)
-
-Voltage law, gains and their scaling
-------------------------------------
-State feedback on the estimates (K_zpp, K_zp, K_z on the absolute acceleration, velocity and
-displacement; K_gp, K_g on the gap rate and gap):
-
-.. math::
-
-    Δv = -G\,\big[K_{zpp} τ^2 \hat a + K_{zp} τ \hat v + K_z \hat x
-                  - K_{gp} τ \hat g' - K_g \hat g\big]
-
-(an opening gap or a falling magnet raises the voltage). The paper's gains are dimensionless;
-we read them as volts per normalised signal: displacements in units of 1 V/G, velocities in
-(1 V/G)/τ, accelerations in (1 V/G)/τ², with G = 1000 V/m (**1 V per mm** of displacement) and
-τ = 0.14 s (``volts_per_metre``, ``time_unit``; assumed). Nothing in the paper fixes these two
-scales; they were chosen so that the loop of one magnet (:func:`loop_gain`) crosses over at
-28 Hz with 52° phase margin, its dominant closed-loop pair at 22 Hz with damping 0.50 (SI gains:
-78.4 V/(m/s²) on â, 5.6 kV/(m/s) on v̂ and ĝ', 7 kV/m on x̂ and ĝ). *Unreadable gains*: K_z and
-K_g print as "7"/"τ" in both OCR copies; we take **K_z = K_g = 7**. With this scaling the static
-(DC) loop needs K_z + K_g > R K_z,mag / (K_i G) ≈ 4.3 (:func:`static_stiffness` > 0), so 7 + 7
-gives a stable loop with a static stiffness of 8.7e6 N/m (2.2 × the magnet's negative stiffness
-K_z,mag = 3.9e6 N/m).
-
-There is no integral action. A rail step is a pure translation of the unique equilibrium, so the
-gap returns to z0 exactly (DC gain gap/rail = 0); a constant force f leaves
-Δg = −f / :func:`static_stiffness`.
-
-Magnet model and mass share
----------------------------
-The coil state is the flux-linkage deviation Δψ = L0 Δi − K_i Δg [Wb] rather than Δi (the
-paper's eq. 14 integrates Δi, which needs the gap *rate* and so the rail velocity as an
-input); with ψ the rail enters as a displacement only, and exactly: ψ̇ = v − R i,
-i = ψ g / c, F = ψ²/(2c). The linearisation is taken at the equilibrium current
-i_eq = :func:`~maglev_jax.magnets.ems.nominal_current` (m g_n, z0), with the bias voltage R i_eq,
-not at the paper's i0 = 24 A (F0(24 A) = 16.85 kN is 1.075 × the weight carried).
-
-``mass`` is the vehicle mass carried by one magnet, the rest of the vehicle moving rigidly with
-it (secondary suspension not modelled). :func:`magnet_mass_share` divides the Table 2 vehicle
-(two 1.8e4 kg cabins, eight bogies of two side frames, magnets, sliding tables, traction rods,
-anti-roll beams) by the number of magnets. We read the vehicle as having **four magnets per
-bogie, 32 in all** (1598 kg, 15.67 kN each): this is the only count consistent with Table 4's
-i0 = 24 A being the operating current (F0/weight = 1.075). The paper's "eight electromagnets
-… (four pairs on each side)" per bogie would give 64 magnets of 864 kg (F0/weight = 1.99),
-PAPERS.md's "four magnet pairs per bogie side" 128 (3.5): pass ``magnets_per_bogie``.
-
-The magnet and its controller as a block; the single-magnet model
-------------------------------------------------------------------
-:class:`EMSBlock` (magnet, controller, carried mass) is the nonlinear magnet-plus-controller that
-a host model composes: it owns ψ and the five controller states (``BLOCK_STATES``); the host owns
-the mechanics, computes the gap g = z0 + r − x from its own magnet position and its rail, adds
-:meth:`EMSBlock.force` to its force balance and feeds the magnet's acceleration back to
-:meth:`EMSBlock.rhs`. The single magnet of this module is such a host, following the models'
-contract (:mod:`maglev_jax.drives`): ``args = drives.Args(SingleMagnet(magnet, ctrl, mass,
-force), drive, rail)`` with the rail ``None``/a constant [m], a callable ``t -> (r, ṙ)`` or a
-``guideway.profiles.Profile`` looked up at ``drive.position(t)``; :func:`vector_field`,
-:func:`outputs`, :func:`initial_state` (the exact rest state, force included) and :func:`run`.
-"""
+"""The EMS gap controller (observer and state feedback), the single magnet's linear loop, and the
+magnet with its controller as a block of a larger model (``maglev_jax.control.ems``, whose
+docstring has the equations; EMS switch paper eqs. 3–16, Table 4, docs/PAPERS.md §5)."""
 
 from __future__ import annotations
-
-from collections.abc import Callable
 
 import equinox as eqx
 import jax
 import jax.numpy as jnp
-import numpy as np
 
-from .. import drives, lti
-from .._checks import as_float, check_finite, check_positive, is_concrete
-from .._params import ParamModule
-from ..constants import STANDARD_GRAVITY
-from ..guideway.profiles import Profile
-from ..magnets import ems as magnet_ems
-from ..magnets.ems import EMSMagnetParams
-from ..simulate import simulate
+from ... import lti
+from ..._checks import as_float, check_positive
+from ..._params import ParamModule
+from ...constants import STANDARD_GRAVITY
+from ...magnets import ems as magnet_ems
+from ...magnets.ems import EMSMagnetParams
 
 __all__ = [
-    "ControllerParams",
-    "EMSBlock",
-    "SingleMagnet",
-    "observer",
-    "controller",
-    "feedback_gains",
-    "single_magnet_loop",
-    "loop_gain",
-    "static_stiffness",
-    "equilibrium_current",
-    "magnet_mass_share",
-    "rail",
-    "vector_field",
-    "outputs",
-    "initial_state",
-    "run",
-    "VEHICLE_MASSES",
-    "STANDARD_GRAVITY",
-    "PLANT_STATES",
-    "STATES_CTRL",
     "BLOCK_STATES",
-    "STATES",
-    "OBSERVER_OUTPUTS",
     "LOOP_INPUTS",
     "LOOP_OUTPUTS",
+    "OBSERVER_OUTPUTS",
+    "PLANT_STATES",
+    "STATES",
+    "STATES_CTRL",
+    "VEHICLE_MASSES",
+    "ControllerParams",
+    "EMSBlock",
+    "controller",
+    "equilibrium_current",
+    "feedback_gains",
+    "loop_gain",
+    "magnet_mass_share",
+    "observer",
+    "single_magnet_loop",
+    "static_stiffness",
 ]
 
 #: Table 2 masses [kg] of the Korean urban maglev (EMS switch paper).
@@ -544,181 +434,3 @@ class EMSBlock(ParamModule):
         gap = mg.z0 + d_gap
         xi = gain[:, 0] * d_gap
         return gap, jnp.concatenate([psi[None], xi])
-
-
-# --------------------------------------------------------------------------------------------
-# One magnet: nonlinear time-domain model (diffrax), on the block
-# --------------------------------------------------------------------------------------------
-
-
-class SingleMagnet(ParamModule):
-    r"""Parameters of the single-magnet model (:func:`vector_field`): the magnet, the controller,
-    the carried ``mass`` [kg] and a constant upward external ``force`` [N] on the magnet. The
-    rail is the excitation: ``drives.Args(SingleMagnet(...), drive, rail)`` (:func:`vector_field`).
-    Source: EMS switch paper eqs. 3–9, 14–16 and Table 4 (PAPERS.md §5; module docstring)."""
-
-    magnet: EMSMagnetParams
-    """Nested structure: the electromagnet (:class:`EMSMagnetParams`; units on its fields)."""
-    ctrl: ControllerParams
-    """Nested structure: the gap controller (:class:`ControllerParams`; units on its fields)."""
-    mass: jax.Array = eqx.field(converter=as_float)
-    """Vehicle mass carried by the magnet [kg] (e.g. :func:`magnet_mass_share`)."""
-    force: jax.Array = eqx.field(converter=as_float, default=0.0)
-    """Constant external force f on the magnet [N], positive up."""
-
-    def __check_init__(self):
-        check_positive("mass", self.mass, unit="kg")
-        check_finite("force", self.force)
-
-    @property
-    def block(self) -> EMSBlock:
-        """The magnet and its controller as an :class:`EMSBlock` carrying ``mass``."""
-        return EMSBlock(self.magnet, self.ctrl, self.mass)
-
-
-_MODEL = "control.ems single magnet"
-_RAILS = (type(None), float, int, np.ndarray, jax.Array, Profile, Callable)
-
-
-def _check(args) -> drives.Args:
-    args = drives.check_args(args, _MODEL, SingleMagnet, excitation=_RAILS)
-    rail = args.excitation
-    if isinstance(args.excitation, Profile) or not (
-        isinstance(rail, (float, int, np.ndarray, jax.Array))
-    ):
-        return args
-    if np.ndim(rail) != 0:
-        raise ValueError(
-            f"{_MODEL}: args.excitation, a constant rail displacement [m], must be a scalar; "
-            f"got shape {np.shape(rail)}"
-        )
-    check_finite("excitation (rail displacement)", rail)
-    return args
-
-
-def rail(t, args) -> tuple[jax.Array, jax.Array]:
-    r"""The rail displacement r [m] (up) and its rate ṙ [m/s] at time ``t`` [s] from
-    ``args.excitation``:
-
-    - ``None`` or a scalar r0: (0 or r0, 0), a rail that does not move;
-    - a callable ``t -> (r, ṙ)`` (e.g. a ``guideway.profiles.Traverse``): its value;
-    - a ``guideway.profiles.Profile`` h(s): the elevation under the magnet at
-      s = ``args.drive.position(t)``, r = h(s), ṙ = h'(s) v with v = ``args.drive.velocity(t)``
-      (the Hermite lookup of ``Profile.value``/``Profile.slope``; clipped past the profile's
-      ends when traced: size it for the run).
-    """
-    args = _check(args)
-    exc, dtype = args.excitation, jnp.result_type(float)
-    if exc is None:
-        zero = jnp.zeros((), dtype)
-        return zero, zero
-    if isinstance(exc, Profile):
-        s, v = args.drive.position(t), args.drive.velocity(t)
-        return exc.value(s), v * exc.slope(s)
-    if callable(exc):
-        r, r_rate = exc(t)
-        return jnp.asarray(r, dtype), jnp.asarray(r_rate, dtype)
-    r = jnp.asarray(exc, dtype)
-    return r, jnp.zeros_like(r)
-
-
-def _signals(t, y, args):
-    args = _check(args)
-    p: SingleMagnet = args.params
-    block = p.block
-    r, r_rate = rail(t, args)
-    gap = p.magnet.z0 + r - y[0]
-    acc = (block.force(y[2:], gap) - p.mass * STANDARD_GRAVITY + p.force) / p.mass
-    return block, gap, r_rate - y[1], acc
-
-
-def vector_field(t, y, args: drives.Args) -> jax.Array:
-    r"""Nonlinear dynamics of one magnet under the gap controller, for diffrax: the
-    :class:`EMSBlock` of ``args.params`` over a rail (``args = drives.Args(SingleMagnet(magnet,
-    ctrl, mass, force), drive, rail)``; the rail as in :func:`rail`: ``None`` or a constant
-    [m], a callable ``t -> (r, ṙ)``, or a ``guideway.profiles.Profile`` looked up at
-    ``drive.position(t)``).
-
-    State y = ``STATES`` = (x [m], ẋ [m/s], ψ [Wb], the five controller states ``STATES_CTRL``):
-
-    .. math::
-
-        g = z_0 + r(t) - x,\quad
-        m\ddot x = F(ψ, g) - m g_n + f,\quad
-        (\dot ψ, \dot ξ) = \text{EMSBlock.rhs}(ψ, ξ;\ g, \ddot x)
-
-    (eq. 3 force, eq. 7 voltage equation in flux form, :func:`controller`). Equilibrium:
-    :func:`initial_state`.
-
-    Linearising. On a constant rail its ``jax.jacfwd`` linearisation at :func:`initial_state` is
-    :func:`single_magnet_loop`'s closed loop. ``lti.linearize`` takes its inputs from fields of
-    ``args``; put the rail and the force in one small Module and wrap the vector field::
-
-        class RailForce(eqx.Module):
-            rail: jax.Array
-            force: jax.Array
-
-        def f(t, y, u):
-            return vector_field(t, y, Args(SingleMagnet(magnet, ctrl, mass, force=u.force),
-                                           Standing(), u.rail))
-
-        lti.linearize(f, y0, RailForce(0.0, 0.0), inputs=("rail", "force"), outputs=...)
-
-    (with ``outputs`` wrapped the same way; tests/test_control_ems.py does this).
-    """
-    block, gap, _, acc = _signals(t, y, args)
-    return jnp.concatenate([jnp.stack([y[1], acc]), block.rhs(y[2:], gap, acc)])
-
-
-def outputs(t, y, args: drives.Args) -> dict[str, jax.Array]:
-    """Named outputs of :func:`vector_field`: absolute ``gap`` [m], ``magnet_acc`` [m/s²],
-    ``current`` [A], ``voltage`` [V] (the linear loop's ``LOOP_OUTPUTS`` are their deviations)
-    and ``gap_rate`` [m/s] = ṙ − ẋ. Source: EMS switch paper eqs. 3 and 7 (PAPERS.md §5), as in
-    :func:`vector_field`."""
-    block, gap, gap_rate, acc = _signals(t, y, args)
-    yb = y[2:]
-    return {
-        "gap": gap,
-        "magnet_acc": acc,
-        "current": block.current(yb, gap),
-        "voltage": block.voltage(yb, gap, acc),
-        "gap_rate": gap_rate,
-    }
-
-
-def initial_state(params: SingleMagnet, drive=None, excitation=None) -> jax.Array:
-    r"""The rest state (8,) = ``STATES`` over the rail held at its value at t = 0, r0 [m]
-    (:func:`rail`; ``drive`` defaults to ``drives.Standing()``): the magnet at rest (ẋ = 0)
-    carrying its weight less the external force, m g_n − f [N]
-    (:meth:`EMSBlock.equilibrium`), so x = r0 + z0 − g [m] and, for f = 0, the gap is z0,
-    ψ = L0 i_eq [Wb] (L0 = μ0N²A/(2 z0), EMS switch paper eqs. 8–9, PAPERS.md §5) and the
-    controller states are zero. A moving rail (ṙ(0) ≠ 0) starts from this state with a
-    transient."""
-    drive = drives.Standing() if drive is None else drive
-    args = _check(drives.Args(params, drive, excitation))
-    r0, _ = rail(0.0, args)
-    weight = params.mass * STANDARD_GRAVITY
-    if is_concrete((weight, params.force)) and not float(params.force) < float(weight):
-        raise ValueError(
-            f"{_MODEL}: force must be < mass * g_n = {float(weight)!r} N for a rest state (the "
-            f"magnet only attracts); got {float(params.force)!r}"
-        )
-    gap, yb = params.block.equilibrium(weight - params.force)
-    x = r0 - (gap - params.magnet.z0)  # exactly r0 when the gap is z0
-    return jnp.concatenate([jnp.stack([x, jnp.zeros_like(x)]), yb])
-
-
-def run(params: SingleMagnet, drive, excitation=None, *, t1, n_save: int, **kwargs):
-    r"""Simulate the single magnet from :func:`initial_state` to ``t1`` [s] with ``n_save``
-    equally spaced saves of :func:`outputs`: :func:`maglev_jax.simulate.simulate` of
-    :func:`vector_field` with ``args = drives.Args(params, drive, excitation)``; the drive's
-    kinks are declared (``jump_ts``) unless given. ``kwargs`` go to ``simulate`` (``solver``,
-    ``rtol``, ``atol``, ``dt0``, ``max_steps``, ``throw``, ``adjoint``, ...; diffrax's Tsit5 by
-    default). Returns the ``Trajectory``."""
-    args = _check(drives.Args(params, drive, excitation))
-    if "jump_ts" not in kwargs and drive.jump_times:
-        kwargs["jump_ts"] = jnp.stack([jnp.asarray(tj) for tj in drive.jump_times])
-    return simulate(
-        vector_field, initial_state(params, drive, excitation), t1, args=args, n_save=n_save,
-        outputs=outputs, **kwargs,
-    )  # fmt: skip
