@@ -32,7 +32,6 @@ import jax
 
 jax.config.update("jax_enable_x64", True)
 
-import equinox as eqx  # noqa: E402
 import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402
 
@@ -46,17 +45,6 @@ PAPER_SIMULATED = {20.0: 14.0, 25.0: 19.0}  # mm (Fig. 17, read off)
 TAU = 5e-4  # m, smooth-maximum temperature
 K_BOUNDS = (5e3, 3e5)
 C_BOUNDS = (2e2, 3e4)
-
-
-class AirSprings(eqx.Module):
-    """The tuned quantities: lateral stiffness [N/m] and damping [N·s/m] per air spring."""
-
-    k_air_y: jax.Array = eqx.field(converter=jnp.asarray)
-    c_air_y: jax.Array = eqx.field(converter=jnp.asarray)
-
-
-def with_springs(p, s: AirSprings):
-    return p.replace(k_air_y=s.k_air_y, c_air_y=s.c_air_y)  # validated, unlike tree_at
 
 
 def smooth_max_lateral(tr):
@@ -134,15 +122,13 @@ def gradients(p, n_save, fd_names=("k_air_y", "c_air_y", "K_z", "K_g")):
 
 
 def run_tuning(p, n_save, steps, progress):
-    def loss(s):
-        return smooth_max_lateral(
-            es.cross(with_springs(p, s), TUNE_SPEED_KMH / 3.6, n_save=n_save, throw=False)
-        )
+    def loss(q):
+        return smooth_max_lateral(es.cross(q, TUNE_SPEED_KMH / 3.6, n_save=n_save, throw=False))
 
     t0 = time.perf_counter()
-    res = tune.minimize(
+    res = tune.minimize(  # the air springs' lateral stiffness [N/m] and damping [N·s/m]
         loss,
-        AirSprings(p.k_air_y, p.c_air_y),
+        p,
         free={"k_air_y": K_BOUNDS, "c_air_y": C_BOUNDS},
         steps=steps,
         tol=1e-6,
@@ -169,7 +155,7 @@ def main(argv=None):
     v_contact = contact_speed(speeds, max_mm)
     grads = gradients(p, n_save, fd_names)
     res, t_tune = run_tuning(p, n_save, steps, progress=not args.no_progress)
-    tuned = with_springs(p, res.params)
+    tuned = res.params
     m_t, ok_t, gmin_t, t_batch_t = sweep_speeds(tuned, speeds, n_save)
     max_mm_t = 1e3 * m_t
     v_contact_t = contact_speed(speeds, max_mm_t)

@@ -40,7 +40,6 @@ import jax
 jax.config.update("jax_enable_x64", True)
 
 import diffrax  # noqa: E402
-import equinox as eqx  # noqa: E402
 import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402
 
@@ -59,15 +58,12 @@ TUNE_START = (1e5, 1e4)  # a milder damper [N·s/m, N] than the preset: where th
 TUNE_STEPS, TUNE_ROUNDS, TUNE_TOL = 15, 4, 1e-5  # per outer round; augmented-Lagrangian rounds
 
 
-class Damper(eqx.Module):
-    """The tuned quantities: coefficient [N·s/m] and saturation force [N] of each damper."""
-
-    damper_c: jax.Array = eqx.field(converter=lambda x: jnp.asarray(x, jnp.float64))
-    damper_force_max: jax.Array = eqx.field(converter=lambda x: jnp.asarray(x, jnp.float64))
+DAMPER = ("damper_c", "damper_force_max")  # the tuned fields of ic.Params [N·s/m], [N]
 
 
-def with_damper(p, d: Damper):
-    return p.replace(damper_c=d.damper_c, damper_force_max=d.damper_force_max)
+def damper(q) -> dict:
+    """The damper fields of ``q`` (the part of the design that make_evaluate takes traced)."""
+    return {k: jnp.asarray(getattr(q, k), jnp.float64) for k in DAMPER}
 
 
 def curves():
@@ -79,11 +75,12 @@ def curves():
 
 
 def make_evaluate(p, stacked, speeds, n_save, adjoint=None):
-    """outputs of both curves for one damper, one vmapped diffrax call: (damper, alignments,
-    speeds, (rtol, atol)) -> {name: (2, n_save, ...)} (compiled once; tolerances are traced)."""
+    """outputs of both curves for one damper, one vmapped diffrax call: (damper {damper_c,
+    damper_force_max}, alignments, speeds, (rtol, atol)) -> {name: (2, n_save, ...)} (compiled
+    once; tolerances are traced)."""
 
     def one(d, al, v, tol):
-        tr = ic.run(with_damper(p, d), al, v, n_save=n_save, rtol=tol[0], atol=tol[1],
+        tr = ic.run(p.replace(**d), al, v, n_save=n_save, rtol=tol[0], atol=tol[1],
                     throw=False, adjoint=adjoint)  # fmt: skip
         out = dict(tr.outputs)
         out["ok"] = tr.ok
@@ -163,8 +160,8 @@ def main(argv=None):
     t_start = time.perf_counter()
 
     p = ic.Params.kimm_urban()
-    preset = Damper(p.damper_c, p.damper_force_max)
-    off = Damper(0.0, p.damper_force_max)
+    preset = damper(p)
+    off = damper(p.replace(damper_c=0.0))
     als, stacked, speeds = curves()
     evaluate = make_evaluate(p, stacked, speeds, n_save)
     tol = jnp.asarray(TOL)
@@ -190,7 +187,7 @@ def main(argv=None):
     evaluate_fwd = make_evaluate(p, stacked, speeds, n_save, adjoint=diffrax.ForwardMode())
 
     def both(theta):
-        out = evaluate_fwd(Damper(theta[0], theta[1]), stacked, speeds, tol)
+        out = evaluate_fwd(dict(zip(DAMPER, theta, strict=True)), stacked, speeds, tol)
         return jnp.stack([jnp.mean((rms_yaw(out) / rms0) ** 2), smooth_max_gap(out)])
 
     @jax.jit
@@ -199,7 +196,7 @@ def main(argv=None):
         jac, values = jax.jacfwd(lambda th: (both(th), both(th)), has_aux=True)(theta)
         return values[0], values[1], jac[0], jac[1]
 
-    theta0 = jnp.stack([preset.damper_c, preset.damper_force_max])
+    theta0 = jnp.stack([preset[k] for k in DAMPER])
     t0 = time.perf_counter()
     first = jax.block_until_ready(values_and_grads(theta0))
     t_grad = time.perf_counter() - t0  # compile and one forward-mode value-and-gradient pass
@@ -215,54 +212,21 @@ def main(argv=None):
     grad_rel_err = float(np.max(np.abs(jac0 - fd) / np.maximum(np.abs(fd), 1e-300)))
 
     # 3. tuning subject to the gap limit, then re-simulation ----------------------------------
-    # The loss and the constraint enter tune through the compiled values_and_grads above (a
-    # host callback with the autodiff gradient as its derivative rule), so tune's own jit does
-    # not recompile the 44-state diffrax solve and its reverse pass three more times (loss,
-    # constraint, and the constraint's jacfwd scaling, which diffrax's reverse-mode adjoint
-    # would not support); every trial point costs one forward and two reverse passes.
-    cache: dict = {}
-
-    def host(theta):
-        key = np.asarray(theta, dtype=np.float64).tobytes()
-        if key not in cache:
-            cache[key] = tuple(np.asarray(v, np.float64) for v in values_and_grads(theta))
-        return cache[key]
-
-    shapes = (jax.ShapeDtypeStruct((), jnp.float64),) * 2 + (
-        jax.ShapeDtypeStruct((2,), jnp.float64),
-    ) * 2
-
-    def callback(theta):
-        return jax.pure_callback(host, shapes, theta)
-
-    @jax.custom_jvp
-    def loss_theta(theta):
-        return callback(theta)[0]
-
-    @loss_theta.defjvp
-    def _loss_jvp(primals, tangents):
-        loss, _, dloss, _ = callback(primals[0])
-        return loss, dloss @ tangents[0]
-
-    @jax.custom_jvp
-    def gap_theta(theta):
-        return callback(theta)[1]
-
-    @gap_theta.defjvp
-    def _gap_jvp(primals, tangents):
-        _, gap, _, dgap = callback(primals[0])
-        return gap, dgap @ tangents[0]
-
-    def flat(d: Damper):
-        return jnp.stack([d.damper_c, d.damper_force_max])
+    # One solve per evaluation gives the loss and the gap (has_aux: the constraint reads the
+    # gap from the loss's aux), and forward mode carries the two tangents through it (the
+    # ForwardMode solve of step 2, which cannot be differentiated in reverse mode).
+    def loss(q):
+        out = evaluate_fwd(damper(q), stacked, speeds, tol)
+        return jnp.mean((rms_yaw(out) / rms0) ** 2), smooth_max_gap(out)
 
     t0 = time.perf_counter()
-    start = Damper(*TUNE_START)
     res = tune.minimize(
-        lambda d: loss_theta(flat(d)),
-        start,
+        loss,
+        p.replace(**dict(zip(DAMPER, TUNE_START, strict=True))),
         free={"damper_c": C_BOUNDS, "damper_force_max": F_BOUNDS},
-        constraints=lambda d: gap_theta(flat(d)) - 1e-3 * gap_limit_mm,
+        constraints=lambda q, gap: gap - 1e-3 * gap_limit_mm,
+        has_aux=True,
+        mode="forward",
         steps=steps,
         outer_rounds=rounds,
         tol=TUNE_TOL,
@@ -270,7 +234,7 @@ def main(argv=None):
     )
     t_tune = time.perf_counter() - t0
     tuned = res.params
-    out_tuned = evaluate(tuned, stacked, speeds, jnp.asarray(TOL_CHECK))
+    out_tuned = evaluate(damper(tuned), stacked, speeds, jnp.asarray(TOL_CHECK))
     m_tuned = metrics(out_tuned)
     loss_check = float(jnp.mean((rms_yaw(out_tuned) / rms0) ** 2))
     gap_check = max(m_tuned[k]["max_lateral_gap_any_bogie_mm"] for k in CURVES)
@@ -293,7 +257,7 @@ def main(argv=None):
             "loss_end": float(res.loss),
             "reason": res.reason,
             "n_loss_evals": int(res.n_loss_evals),
-            "n_solves": len(cache),
+            "n_solves": int(res.n_loss_evals),
             "time_s": t_tune,
             "resimulated": {
                 "rtol_atol": TOL_CHECK,

@@ -39,7 +39,6 @@ import jax
 
 jax.config.update("jax_enable_x64", True)
 
-import equinox as eqx  # noqa: E402
 import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402
 
@@ -60,13 +59,6 @@ HIGH_FREQ_HZ = 10.0
 H_BOUNDS = (1e8, 1e16)
 MU_BOUNDS = (1e-4, 1e3)
 H_SCAN_DECADES = (9.0, 15.0)  # log10 H of the scan that shows where the trends with H happen
-
-
-class Weights(eqx.Module):
-    """The tuned quantities: the LQR weights of ``active_heave.performance_weights``."""
-
-    H: jax.Array = eqx.field(converter=jnp.asarray)
-    mu: jax.Array = eqx.field(converter=jnp.asarray)
 
 
 # --------------------------------------------------------------------------- building blocks
@@ -244,8 +236,8 @@ def tuning(n_grid, steps, gap_limit, progress):
     mlu = ah.Params.mlu001()
     f, w = frequency_grid(600)
 
-    def measures(weights):
-        _, cl = design(mlu, weights.H, weights.mu)
+    def measures(weights):  # the LQR weights {"H", "mu"} of active_heave.performance_weights
+        _, cl = design(mlu, weights["H"], weights["mu"])
         s = spectra(cl, f, w)
         return s["wk_rms"], s["gap_rms"]
 
@@ -255,7 +247,7 @@ def tuning(n_grid, steps, gap_limit, progress):
     def gap_constraint(weights):
         return 3.0 * measures(weights)[1] - gap_limit
 
-    start = Weights(H=1e14, mu=1.0)
+    start = {"H": 1e14, "mu": 1.0}  # arguments of the LQR design, not fields: a dict
     t0 = time.perf_counter()
     res = tune.minimize(
         loss,
@@ -272,7 +264,8 @@ def tuning(n_grid, steps, gap_limit, progress):
     LH, LM = np.meshgrid(lh, lm, indexing="ij")
     t0 = time.perf_counter()
     grid = jax.jit(
-        lambda a, b: jax.lax.map(lambda x: jnp.stack(measures(Weights(10.0 ** x[0], 10.0 ** x[1]))),
+        lambda a, b: jax.lax.map(lambda x: jnp.stack(measures({"H": 10.0 ** x[0],
+                                                               "mu": 10.0 ** x[1]})),
                                  jnp.stack([a, b], axis=-1))
     )(jnp.asarray(LH.ravel()), jnp.asarray(LM.ravel()))  # fmt: skip
     grid = np.asarray(grid).reshape(n_grid, n_grid, 2)
@@ -281,7 +274,7 @@ def tuning(n_grid, steps, gap_limit, progress):
     masked = np.where(feasible, grid[..., 0], np.inf)
     i, j = np.unravel_index(np.argmin(masked), masked.shape)
     tuned = res.params
-    K, cl = design(mlu, tuned.H, tuned.mu)
+    K, cl = design(mlu, tuned["H"], tuned["mu"])
     aw, gap = (float(x) for x in measures(tuned))
     wz = float(spectra(cl, f, w)["wz"])
     st = step_metrics(cl)
@@ -302,8 +295,8 @@ def tuning(n_grid, steps, gap_limit, progress):
             "gap_3sigma_mm": float(3e3 * grid[i, j, 1]),
         },
         "tuned": {
-            "H": float(tuned.H),
-            "mu": float(tuned.mu),
+            "H": float(tuned["H"]),
+            "mu": float(tuned["mu"]),
             "K": np.asarray(K).ravel().tolist(),
             "wk_rms": aw,
             "wz": wz,

@@ -54,16 +54,6 @@ SMOKE_STIFFNESS_FACTORS = (0.5,)  # the paper's "softer spring" comparison, in s
 KEYS = ("force", "torque", "pitch", "heave")
 
 
-def with_bearing(p, k_factor, d_factor):
-    g = p.girders
-    return p.replace(
-        girders=g.replace(
-            bearing_stiffness=g.bearing_stiffness * k_factor,
-            bearing_damping=g.bearing_damping * d_factor,
-        )
-    )
-
-
 def periods(p):
     """Wavelengths [m] of the magnet, pole and slot periods."""
     return {
@@ -93,7 +83,9 @@ def bearing_sweep(p, designs, speed):
     also the pole-band-passed foundation torque."""
 
     def one(kf, df):
-        q = with_bearing(p, kf, df)
+        g = p.girders  # the bearing scaled by the design's factors, validated by its replace
+        q = p.replace(girders=g.replace(bearing_stiffness=g.bearing_stiffness * kf,
+                                        bearing_damping=g.bearing_damping * df))  # fmt: skip
         tr = tv.cross(q, speed, n_save=N_SAVE, throw=False)
         amps = tv.vibration_amplitudes(q, tr, speed)
         x = tr.outputs["foundation_torque"][:, 0]

@@ -53,10 +53,6 @@ D_BOUNDS = (1e5, 1e7)
 FD_STEP = 1e-3
 
 
-def with_girders(p, g):
-    return p.replace(girders=g)
-
-
 def measure(p, speed):
     """J = RMS_pole(F)/F0 + RMS_pole(M)/M0 [-] of one pass at ``speed`` [m/s]."""
     F0, M0 = tv.reference_loads(p)
@@ -81,7 +77,7 @@ def damping_ratio(g):
 def gradients(p, speed, fd_names):
     def f(theta):
         g = p.girders.replace(bearing_stiffness=theta[0], bearing_damping=theta[1])
-        return measure(with_girders(p, g), speed)
+        return measure(p.replace(girders=g), speed)
 
     theta0 = jnp.stack([p.girders.bearing_stiffness, p.girders.bearing_damping])
     t0 = time.perf_counter()
@@ -111,21 +107,21 @@ def gradients(p, speed, fd_names):
 def run_tuning(p, speed, steps, outer_rounds, progress):
     lo, hi = COMPRESSION_LIMITS_M
 
-    def loss(g):
-        return measure(with_girders(p, g), speed)
+    def loss(q):
+        return measure(q, speed)
 
-    def limits(g):
-        c = compression(p, g)
+    def limits(q):
+        c = compression(q, q.girders)
         return jnp.stack([c / hi - 1.0, 1.0 - c / lo])  # ≤ 0: within [lo, hi]
 
-    def zeta_limit(g):
-        return damping_ratio(g) / ZETA_MAX - 1.0
+    def zeta_limit(q):
+        return damping_ratio(q.girders) / ZETA_MAX - 1.0
 
     t0 = time.perf_counter()
-    res = tune.minimize(
+    res = tune.minimize(  # the girders' fields by dotted path, validated by their replace
         loss,
-        p.girders,
-        free={"bearing_stiffness": K_BOUNDS, "bearing_damping": D_BOUNDS},
+        p,
+        free={"girders.bearing_stiffness": K_BOUNDS, "girders.bearing_damping": D_BOUNDS},
         constraints=(limits, zeta_limit),
         steps=steps,
         outer_rounds=outer_rounds,
@@ -145,7 +141,7 @@ def verify(p, tuned_girders, speeds_kmh):
 
     def one(k, d, v):
         g = p.girders.replace(bearing_stiffness=k, bearing_damping=d)
-        q = with_girders(p, g)
+        q = p.replace(girders=g)
         tr = tv.cross(q, v, n_save=N_SAVE, throw=False)
         F0, M0 = tv.reference_loads(q)
         a = tv.vibration_amplitudes(q, tr, v)
@@ -174,7 +170,7 @@ def main(argv=None):
     grads = gradients(p, speed, fd_names)
     steps, rounds = (2, 1) if args.smoke else (25, 6)
     res, t_tune = run_tuning(p, speed, steps, rounds, progress=not args.no_progress)
-    gt = res.params
+    gt = res.params.girders
     ver, t_ver = verify(p, gt, VERIFY_KMH)
     f_nom = np.asarray(girders.rigid_natural_frequencies_hz(g0))
     f_tun = np.asarray(girders.rigid_natural_frequencies_hz(gt))
@@ -248,8 +244,8 @@ def main(argv=None):
     plt = plotting.use_agg()
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.3))
     hist = res.param_history
-    axes[0].plot(1e6 * full_load(p) / (2 * np.asarray(hist["bearing_stiffness"])),
-                 np.asarray(hist["bearing_damping"]) / 1e6, "o-", ms=3)  # fmt: skip
+    axes[0].plot(1e6 * full_load(p) / (2 * np.asarray(hist["girders.bearing_stiffness"])),
+                 np.asarray(hist["girders.bearing_damping"]) / 1e6, "o-", ms=3)  # fmt: skip
     axes[0].axvspan(1e6 * COMPRESSION_LIMITS_M[0], 1e6 * COMPRESSION_LIMITS_M[1], color="g",
                     alpha=0.08, label="compression limits")  # fmt: skip
     axes[0].plot(s["nominal"]["static_compression_um"], float(g0.bearing_damping) / 1e6, "ks",

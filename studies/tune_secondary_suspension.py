@@ -82,10 +82,6 @@ def fd_constraints(params):
     return 1e3 * jnp.concatenate([3 * m["stroke"] - STROKE_MAX, 3 * m["gap"] - GAP_MAX])
 
 
-def with_design(base, k2, c2, c1):
-    return base.replace(k2=k2, c2=c2, c1=c1)
-
-
 def penalised(params, rho=1e3):
     """The penalised loss both the grid-free baselines see: loss + ρ·Σ max(0, g)²."""
     return fd_loss(params) + rho * jnp.sum(jnp.maximum(fd_constraints(params), 0.0) ** 2)
@@ -104,7 +100,7 @@ def grid_search(base, n2, n_c2, n_c1, c1_fixed=0.0):
     @jax.jit
     def evaluate(k, c, c1):
         def one(x):
-            p = with_design(base, *x)
+            p = base.replace(k2=x[0], c2=x[1], c1=x[2])
             return fd_loss(p), fd_constraints(p)
 
         return jax.vmap(one)((k, c, c1))
@@ -135,7 +131,9 @@ def nelder_mead(base, start):
     from scipy.optimize import minimize
 
     kb = k2_bounds(float(base.m2))
-    f = jax.jit(lambda z: penalised(with_design(base, jnp.exp(z[0]), jnp.exp(z[1]), 1e5 * z[2])))
+    f = jax.jit(
+        lambda z: penalised(base.replace(k2=jnp.exp(z[0]), c2=jnp.exp(z[1]), c1=1e5 * z[2]))
+    )
     z0 = np.array([np.log(start[0]), np.log(start[1]), start[2] / 1e5])
     bounds = [(np.log(kb[0]), np.log(kb[1])), tuple(np.log(C2_BOUNDS)), (0.0, 1.0)]
     t0 = time.perf_counter()
@@ -148,7 +146,7 @@ def nelder_mead(base, start):
     )
     wall = time.perf_counter() - t0
     k2, c2, c1 = float(np.exp(res.x[0])), float(np.exp(res.x[1])), float(1e5 * res.x[2])
-    p = with_design(base, k2, c2, c1)
+    p = base.replace(k2=k2, c2=c2, c1=c1)
     return {
         "loss": float(fd_loss(p)),
         "penalised": float(res.fun),

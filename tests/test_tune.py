@@ -353,7 +353,7 @@ def test_bad_loss_and_fields_raise_naming_them():
     with pytest.raises(ValueError, match=r"params0.a must be a scalar.*shape \(3,\)"):
         tune.minimize(lambda p: jnp.sum(p.a), Vec(jnp.ones(3), jnp.ones(())), free={"a": (0, 2)})
     with pytest.raises(TypeError, match="params0 must be an equinox.Module"):
-        tune.minimize(rosenbrock, {"x": 1.0}, free={"x": (0, 2)})
+        tune.minimize(rosenbrock, 1.0, free={"x": (0, 2)})
     with pytest.raises(ValueError, match="loss\\(params0\\) must be finite"):
         tune.minimize(lambda p: jnp.log(p.x - 1.0), Design(0.5, 0.0), free=FREE_XY)
     with pytest.raises(ValueError, match="steps must be"):

@@ -88,6 +88,25 @@ def test_nested_start_the_class_refuses_is_refused():
         tune.minimize(lambda p: p.spring.k**2, bad, free={"spring.k": (0.5, 2.0)})
 
 
+def test_a_dict_of_parameters_needs_no_wrapper_module():
+    # design arguments that are no model's fields (LQR weights, say): a dict is params0;
+    # f = (log10 H - 12)² + (mu - 0.5)² + 0.1·plant.k at its optimum H = 1e12, mu = 0.5
+    p0 = {"H": 1e14, "mu": 1.0, "plant": Spring(2.0, 0.1)}
+
+    def loss(p):
+        return (jnp.log10(p["H"]) - 12.0) ** 2 + (p["mu"] - 0.5) ** 2 + 0.1 * p["plant"].k
+
+    res = tune.minimize(loss, p0, free={"H": (1e8, 1e16), "mu": (1e-4, 1e3)}, progress=False)
+    assert res.converged, res.reason
+    assert isinstance(res.params, dict) and isinstance(res.params["plant"], Spring)
+    np.testing.assert_allclose(float(res.params["H"]), 1e12, rtol=1e-6)
+    np.testing.assert_allclose(float(res.params["mu"]), 0.5, atol=1e-7)
+    assert float(res.params["plant"].k) == 2.0
+    # and a field of a Module inside the dict, by path
+    res = tune.minimize(loss, p0, free={"plant.k": (0.5, 3.0)}, progress=False)
+    np.testing.assert_allclose(float(res.params["plant"].k), 0.5, atol=1e-6)  # on its bound
+
+
 # ---------------------------------------------------------------- where=
 
 
@@ -114,9 +133,7 @@ def test_where_gives_the_same_as_the_paths():
     np.testing.assert_allclose(float(by_where.params.spring.k), 2.0, atol=1e-7)
     np.testing.assert_allclose(float(by_where.params.extra.a), -0.3, atol=1e-7)
     # a single selected leaf needs no tuple
-    one = tune.minimize(
-        loss, p0, where=lambda p: p.extra.a, bounds=[(-2.0, 2.0)], progress=False
-    )
+    one = tune.minimize(loss, p0, where=lambda p: p.extra.a, bounds=[(-2.0, 2.0)], progress=False)
     assert list(one.param_history) == ["extra.a"]
 
 
@@ -190,9 +207,7 @@ def test_aux_feeds_the_constraint_against_the_kkt_solution():
 
 def test_aux_loss_must_return_a_pair():
     with pytest.raises(TypeError, match=r"has_aux=True must return a pair \(value, aux\)"):
-        tune.minimize(
-            lambda p: p.spring.k**2, car(), free={"spring.k": (0.5, 2.0)}, has_aux=True
-        )
+        tune.minimize(lambda p: p.spring.k**2, car(), free={"spring.k": (0.5, 2.0)}, has_aux=True)
 
 
 # ---------------------------------------------------------------- forward mode

@@ -39,7 +39,7 @@ def check_gradient(fn, base, study, points, rtol):
 
     @jax.jit
     def f(v):
-        return jnp.atleast_1d(fn(study.with_design(base, v[0], v[1], v[2])))
+        return jnp.atleast_1d(fn(base.replace(k2=v[0], c2=v[1], c1=v[2])))
 
     jac = jax.jit(jax.jacrev(f))
     for x in points:

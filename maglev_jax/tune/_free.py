@@ -213,11 +213,14 @@ def _owner(params0: Any, path: str) -> Any:
 
 
 def check_params0(params0: Any) -> None:
-    """``params0`` must be an equinox Module, accepted by its class (and by the class of every
-    ParamModule on the free paths)."""
-    if not isinstance(params0, eqx.Module):
+    """``params0`` must be an equinox Module accepted by its class (the ParamModules on the free
+    paths are checked by :func:`check_free`), or a plain container of parameters — a dict, tuple
+    or NamedTuple (e.g. ``{"H": 1e14, "mu": 1.0}``: quantities that are arguments of a design
+    function, not fields of a model's Params)."""
+    if not isinstance(params0, eqx.Module | Mapping | tuple | list):
         raise TypeError(
-            f"params0 must be an equinox.Module of float fields; got {type(params0).__name__}"
+            "params0 must be an equinox.Module of float fields (or a dict, tuple or NamedTuple "
+            f"of parameters); got {type(params0).__name__}"
         )
     if isinstance(params0, ParamModule):
         try:
