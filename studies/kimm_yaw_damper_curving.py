@@ -160,19 +160,19 @@ def main(argv=None):
     t_start = time.perf_counter()
 
     p = ic.Params.kimm_urban()
-    preset = damper(p)
-    off = damper(p.replace(damper_c=0.0))
+    preset = p
+    off = p.replace(damper_c=0.0)
     als, stacked, speeds = curves()
     evaluate = make_evaluate(p, stacked, speeds, n_save)
     tol = jnp.asarray(TOL)
 
     # 1. without / with the preset damper, both curves per call ------------------------------
     t0 = time.perf_counter()
-    out_off = evaluate(off, stacked, speeds, tol)
+    out_off = evaluate(damper(off), stacked, speeds, tol)
     jax.block_until_ready(out_off)
     t_first = time.perf_counter() - t0
     t0 = time.perf_counter()
-    out_on = evaluate(preset, stacked, speeds, tol)
+    out_on = evaluate(damper(preset), stacked, speeds, tol)
     jax.block_until_ready(out_on)
     t_second = time.perf_counter() - t0
     m_off, m_on = metrics(out_off), metrics(out_on)
@@ -196,7 +196,7 @@ def main(argv=None):
         jac, values = jax.jacfwd(lambda th: (both(th), both(th)), has_aux=True)(theta)
         return values[0], values[1], jac[0], jac[1]
 
-    theta0 = jnp.stack([preset[k] for k in DAMPER])
+    theta0 = jnp.stack([preset.damper_c, preset.damper_force_max])
     t0 = time.perf_counter()
     first = jax.block_until_ready(values_and_grads(theta0))
     t_grad = time.perf_counter() - t0  # compile and one forward-mode value-and-gradient pass

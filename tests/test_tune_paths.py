@@ -262,8 +262,8 @@ def test_forward_mode_through_a_diffrax_solve_matches_reverse_mode():
                 2.0,
                 0.01,
                 jnp.array([1.0, 0.0]),
-                saveat=diffrax.SaveAt(ts=jnp.linspace(0.0, 2.0, 41)),
-                stepsize_controller=diffrax.PIDController(rtol=1e-10, atol=1e-12),
+                saveat=diffrax.SaveAt(ts=jnp.linspace(0.0, 2.0, 21)),
+                stepsize_controller=diffrax.PIDController(rtol=1e-8, atol=1e-10),
                 adjoint=adjoint,
             )
             x = sol.ys[:, 0]
@@ -275,18 +275,18 @@ def test_forward_mode_through_a_diffrax_solve_matches_reverse_mode():
         free={"spring.k": (0.5, 20.0), "spring.c": (0.05, 5.0)},
         constraints=lambda p, x_end: -x_end - 0.2,  # x(2) >= -0.2
         has_aux=True,
-        steps=30,
+        steps=4,  # a few steps, one round: the same gradients give the same iterates
+        outer_rounds=1,
         progress=False,
     )
     rev = tune.minimize(make_loss(diffrax.RecursiveCheckpointAdjoint()), car(k=2.0), **kw)
     fwd = tune.minimize(make_loss(diffrax.ForwardMode()), car(k=2.0), mode="forward", **kw)
-    np.testing.assert_allclose(fwd.grad_norm_history[:3], rev.grad_norm_history[:3], rtol=1e-7)
-    np.testing.assert_allclose(fwd.loss_history[:3], rev.loss_history[:3], rtol=1e-12)
-    np.testing.assert_allclose(
-        [fwd.params.spring.k, fwd.params.spring.c],
-        [rev.params.spring.k, rev.params.spring.c],
-        rtol=1e-5,
-    )
+    assert len(rev.loss_history) == len(fwd.loss_history) == 4
+    assert rev.loss_history[-1] < 0.5 * rev.loss_history[0]  # it moved
+    np.testing.assert_allclose(fwd.grad_norm_history, rev.grad_norm_history, rtol=1e-7)
+    np.testing.assert_allclose(fwd.loss_history, rev.loss_history, rtol=1e-9)
+    for name in ("spring.k", "spring.c"):
+        np.testing.assert_allclose(fwd.param_history[name], rev.param_history[name], rtol=1e-9)
     # the reverse-only solve cannot be differentiated in forward mode, and vice versa: the
     # mode is what makes a ForwardMode solve tunable at all
     with pytest.raises(Exception):  # noqa: B017, PT011 - JAX's own error for reverse of ForwardMode

@@ -30,6 +30,9 @@ Free fields: dotted paths, or ``where=``
     :class:`~maglev_jax._params.ParamModule` on the way through its ``.replace`` (converters and
     ``__check_init__``; concrete values are checked, traced ones pass), any other Module with
     ``eqx.tree_at``, so ``p.replace(controller=p.controller.replace(K_z=x))`` is what runs.
+    ``params0`` may also be a plain dict, tuple or NamedTuple (``{"H": 1e14, "mu": 1.0}``: LQR
+    weights that are arguments of a design function, not fields of a model's Params), so no
+    wrapper Module is needed for them.
 
 Losses with aux: ``has_aux=True``
     ``loss(params) -> (value, aux)`` (as ``jax.grad(..., has_aux=True)``); ``aux`` is any pytree

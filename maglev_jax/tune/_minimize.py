@@ -374,7 +374,9 @@ def minimize(
             any unit [loss]), differentiable in the free fields; with ``has_aux=True``
             ``loss(params) -> (scalar, aux)``, aux any pytree. It is traced once per use.
         params0: the start, an :class:`equinox.Module` whose fields are float arrays (e.g.
-            ``heave2dof.Params.ga_urban_maglev()``); its free fields must be scalars.
+            ``heave2dof.Params.ga_urban_maglev()``), or a dict/tuple/NamedTuple of parameters
+            (e.g. ``{"H": 1e14, "mu": 1.0}`` for arguments of a design function that are no
+            model's fields); its free fields must be scalars.
         free: dict dotted path -> ``(lower, upper)`` bounds in the field's units (e.g.
             ``{"k2": (1e5, 1e6)}`` [N/m], ``{"controller.K_z": (1e4, 1e6)}``: a field of a nested
             Module); either bound may be ``None`` (one-sided or unbounded). Held exactly by the
