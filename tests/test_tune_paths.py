@@ -107,6 +107,19 @@ def test_a_dict_of_parameters_needs_no_wrapper_module():
     np.testing.assert_allclose(float(res.params["plant"].k), 0.5, atol=1e-6)  # on its bound
 
 
+def test_a_tuple_index_in_a_path():
+    p0 = {"stages": (Spring(1.0, 0.1), Spring(2.0, 0.2))}
+
+    def loss(p):
+        return (p["stages"][1].k - 3.0) ** 2 + p["stages"][0].k
+
+    res = tune.minimize(loss, p0, free={"stages.1.k": (0.5, 5.0)}, progress=False)
+    assert res.converged, res.reason
+    assert isinstance(res.params["stages"], tuple) and isinstance(res.params["stages"][1], Spring)
+    np.testing.assert_allclose(float(res.params["stages"][1].k), 3.0, atol=1e-7)
+    assert float(res.params["stages"][0].k) == 1.0  # frozen
+
+
 # ---------------------------------------------------------------- where=
 
 

@@ -163,7 +163,7 @@ def _rebuild(node: Any, changes: Mapping[str, Any]) -> Any:
         for k in node:
             if str(k) in changes:
                 out[k] = changes[str(k)]
-        return type(node)(out) if not isinstance(node, dict) else out
+        return out if type(node) is dict else type(node)(out)  # an OrderedDict stays one
     if hasattr(node, "_fields"):  # NamedTuple
         return node._replace(**changes)
     if isinstance(node, tuple | list):
