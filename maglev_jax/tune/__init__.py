@@ -179,6 +179,12 @@ returned ``params`` is the last iterate of the histories.
 """
 
 from ._minimize import default_optimizer, minimize
-from ._result import TuneResult
+from .result import TuneResult
 
 __all__ = ["minimize", "TuneResult", "default_optimizer"]
+
+# the functions' public home is here (their submodule is private), so the API checks and the
+# docs find them; TuneResult is defined in the public submodule tune.result
+for _fn in (minimize, default_optimizer):
+    _fn.__module__ = __name__
+del _fn

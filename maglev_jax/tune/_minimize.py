@@ -25,7 +25,7 @@ from ._free import (
 )
 from ._objective import Objective
 from ._options import check_constraints, check_loss_value, check_options
-from ._result import TuneResult
+from .result import TuneResult
 
 __all__ = ["minimize", "default_optimizer"]
 

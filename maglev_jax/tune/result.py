@@ -56,7 +56,8 @@ class TuneResult(eqx.Module):
     [loss/g]: ∇loss + Σ_j λ_j ∇g_j = 0 at a KKT point."""
     aux: Any = None
     """With ``has_aux=True``: the ``aux`` the loss returned at ``params`` (from the same
-    evaluation as :attr:`loss`; its own units); ``None`` otherwise."""
+    evaluation as :attr:`loss`) [aux] (the units the loss gives it); ``None``
+    otherwise."""
 
     def plot(self, ax=None):
         """Loss history (log y when positive) and max constraint violation (twin log axis).
