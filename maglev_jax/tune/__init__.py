@@ -39,10 +39,11 @@ Losses with aux: ``has_aux=True``
     (e.g. the simulated outputs). Every constraint is then called ``g(params, aux)``, with the
     aux of the same evaluation, so a loss and its constraints share one simulation. The flag is
     explicit: nothing is inferred from the constraints' signatures. :attr:`TuneResult.aux` is the
-    aux at the returned ``params``. Cost: the multiplier update needs the constraints at each
-    accepted iterate, whose value and gradient the line search already has but not its aux, so
-    each step evaluates the loss once more (forward only, counted in ``n_loss_evals``), as does
-    the constraint scaling at the start.
+    aux at the returned ``params``. Cost, with constraints: the multiplier update needs the
+    constraints at each accepted iterate, whose value and gradient the line search already has
+    but not its aux, so each step evaluates the loss once more (forward only, counted in
+    ``n_loss_evals``), and the constraint scaling at the start differentiates the loss too
+    (counted as one evaluation).
 
 Forward mode: ``mode="forward"``
     The gradient of L_A (and the constraints' Jacobian for their scaling) by ``jax.jacfwd``: one
@@ -52,8 +53,9 @@ Forward mode: ``mode="forward"``
     is a ``jax.custom_jvp`` whose rule computes ∂f/∂u and ∂g/∂u in one ``jacfwd`` and contracts
     them with ∂L_A/∂(f, g); optax's line search (which calls ``jax.value_and_grad``) transposes
     only that last, linear, map. It runs inside the same single jitted step as reverse mode (no
-    host callback: tune's jit traces the solve); the gradients agree with reverse mode to
-    rounding (tested).
+    host callback: tune's jit traces the solve, so the KIMM study's ``pure_callback`` bridge,
+    which existed to avoid recompiling the solve and to allow ForwardMode, is not needed); the
+    gradients agree with reverse mode to rounding (tested, a diffrax solve included).
 
 Bounds: exact, by reparametrisation
     Each free field is written as a smooth function x = T(u) of an unbounded coordinate u, and
