@@ -54,8 +54,9 @@ Forward mode: ``mode="forward"``
     them with ∂L_A/∂(f, g); optax's line search (which calls ``jax.value_and_grad``) transposes
     only that last, linear, map. It runs inside the same single jitted step as reverse mode (no
     host callback: tune's jit traces the solve, so the KIMM study's ``pure_callback`` bridge,
-    which existed to avoid recompiling the solve and to allow ForwardMode, is not needed); the
-    gradients agree with reverse mode to rounding (tested, a diffrax solve included).
+    which existed to avoid recompiling the solve and to allow ForwardMode, is not needed). The
+    gradients agree with reverse mode (tested: to 1e-10 on closed forms, to 1e-7 through an
+    adaptive diffrax solve, whose two adjoints differentiate slightly different discretisations).
 
 Bounds: exact, by reparametrisation
     Each free field is written as a smooth function x = T(u) of an unbounded coordinate u, and
