@@ -56,7 +56,7 @@ Forward mode: ``mode="forward"``
     host callback: tune's jit traces the solve, so the KIMM study's ``pure_callback`` bridge,
     which existed to avoid recompiling the solve and to allow ForwardMode, is not needed). The
     gradients agree with reverse mode (tested: to 1e-10 on closed forms, to 1e-7 through an
-    adaptive diffrax solve, whose two adjoints differentiate slightly different discretisations).
+    adaptive diffrax solve with the two adjoints).
 
 Bounds: exact, by reparametrisation
     Each free field is written as a smooth function x = T(u) of an unbounded coordinate u, and
