@@ -26,7 +26,6 @@ from __future__ import annotations
 import math
 import time
 
-import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -44,17 +43,6 @@ C_BOUNDS = (2e2, 3e4)
 
 STUDY = study.Study("ems_switch_contact_speed", paper="ems_switch", kind="reproduction", order=2,
                     args=("--no-progress",))  # fmt: skip
-
-
-class AirSprings(eqx.Module):
-    """The tuned quantities: lateral stiffness [N/m] and damping [N·s/m] per air spring."""
-
-    k_air_y: jax.Array = eqx.field(converter=jnp.asarray)
-    c_air_y: jax.Array = eqx.field(converter=jnp.asarray)
-
-
-def with_springs(p, s: AirSprings):
-    return p.replace(k_air_y=s.k_air_y, c_air_y=s.c_air_y)  # validated, unlike tree_at
 
 
 def smooth_max_lateral(tr):
@@ -133,16 +121,15 @@ def gradients(p, n_save, fd_names=("k_air_y", "c_air_y", "K_z", "K_g")):
 
 
 def run_tuning(p, n_save, steps, progress):
-    def loss(s):
+    def loss(q):
         return smooth_max_lateral(
-            es.run(with_springs(p, s), es.crossing(TUNE_SPEED_KMH / 3.6), n_save=n_save,
-                   throw=False)  # fmt: skip
+            es.run(q, es.crossing(TUNE_SPEED_KMH / 3.6), n_save=n_save, throw=False)
         )
 
     t0 = time.perf_counter()
-    res = tune.minimize(
+    res = tune.minimize(  # the air springs' lateral stiffness [N/m] and damping [N·s/m]
         loss,
-        AirSprings(p.k_air_y, p.c_air_y),
+        p,
         free={"k_air_y": K_BOUNDS, "c_air_y": C_BOUNDS},
         steps=steps,
         tol=1e-6,
@@ -168,7 +155,7 @@ def run(args) -> dict:
     v_contact = contact_speed(speeds, max_mm)
     grads = gradients(p, n_save, fd_names)
     res, t_tune = run_tuning(p, n_save, steps, progress=not args.no_progress)
-    tuned = with_springs(p, res.params)
+    tuned = res.params
     m_t, ok_t, gmin_t, t_batch_t = sweep_speeds(tuned, speeds, n_save)
     max_mm_t = 1e3 * m_t
     v_contact_t = contact_speed(speeds, max_mm_t)

@@ -33,7 +33,6 @@ from __future__ import annotations
 import time
 
 import diffrax
-import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -56,15 +55,12 @@ STUDY = study.Study("kimm_yaw_damper_curving", paper="kimm", kind="reproduction"
                     args=("--no-progress",))  # fmt: skip
 
 
-class Damper(eqx.Module):
-    """The tuned quantities: coefficient [N·s/m] and saturation force [N] of each damper."""
-
-    damper_c: jax.Array = eqx.field(converter=lambda x: jnp.asarray(x, jnp.float64))
-    damper_force_max: jax.Array = eqx.field(converter=lambda x: jnp.asarray(x, jnp.float64))
+DAMPER = ("damper_c", "damper_force_max")  # the tuned fields of ic.Params [N·s/m], [N]
 
 
-def with_damper(p, d: Damper):
-    return p.replace(damper_c=d.damper_c, damper_force_max=d.damper_force_max)
+def damper(q) -> dict:
+    """The damper fields of ``q`` (the part of the design that make_evaluate takes traced)."""
+    return {k: jnp.asarray(getattr(q, k), jnp.float64) for k in DAMPER}
 
 
 def curves():
@@ -76,11 +72,12 @@ def curves():
 
 
 def make_evaluate(p, stacked, speeds, n_save, adjoint=None):
-    """outputs of both curves for one damper, one vmapped diffrax call: (damper, alignments,
-    speeds, (rtol, atol)) -> {name: (2, n_save, ...)} (compiled once; tolerances are traced)."""
+    """outputs of both curves for one damper, one vmapped diffrax call: (damper {damper_c,
+    damper_force_max}, alignments, speeds, (rtol, atol)) -> {name: (2, n_save, ...)} (compiled
+    once; tolerances are traced)."""
 
     def one(d, al, v, tol):
-        tr = ic.run(with_damper(p, d), drives.ConstantSpeed(v), al, n_save=n_save, rtol=tol[0],
+        tr = ic.run(p.replace(**d), drives.ConstantSpeed(v), al, n_save=n_save, rtol=tol[0],
                     atol=tol[1], throw=False, adjoint=adjoint)  # fmt: skip
         out = dict(tr.outputs)
         out["ok"] = tr.ok
@@ -160,19 +157,19 @@ def run(args) -> dict:
     t_start = time.perf_counter()
 
     p = ic.Params.kimm_urban()
-    preset = Damper(p.damper_c, p.damper_force_max)
-    off = Damper(0.0, p.damper_force_max)
+    preset = p
+    off = p.replace(damper_c=0.0)
     als, stacked, speeds = curves()
     evaluate = make_evaluate(p, stacked, speeds, n_save)
     tol = jnp.asarray(TOL)
 
     # 1. without / with the preset damper, both curves per call ------------------------------
     t0 = time.perf_counter()
-    out_off = evaluate(off, stacked, speeds, tol)
+    out_off = evaluate(damper(off), stacked, speeds, tol)
     jax.block_until_ready(out_off)
     t_first = time.perf_counter() - t0
     t0 = time.perf_counter()
-    out_on = evaluate(preset, stacked, speeds, tol)
+    out_on = evaluate(damper(preset), stacked, speeds, tol)
     jax.block_until_ready(out_on)
     t_second = time.perf_counter() - t0
     m_off, m_on = metrics(out_off), metrics(out_on)
@@ -187,7 +184,7 @@ def run(args) -> dict:
     evaluate_fwd = make_evaluate(p, stacked, speeds, n_save, adjoint=diffrax.ForwardMode())
 
     def both(theta):
-        out = evaluate_fwd(Damper(theta[0], theta[1]), stacked, speeds, tol)
+        out = evaluate_fwd(dict(zip(DAMPER, theta, strict=True)), stacked, speeds, tol)
         return jnp.stack([jnp.mean((rms_yaw(out) / rms0) ** 2), smooth_max_gap(out)])
 
     @jax.jit
@@ -216,54 +213,21 @@ def run(args) -> dict:
     grad_rel_err = float(np.max(np.abs(jac0 - fd) / np.maximum(np.abs(fd), 1e-300)))
 
     # 3. tuning subject to the gap limit, then re-simulation ----------------------------------
-    # The loss and the constraint enter tune through the compiled values_and_grads above (a
-    # host callback with the autodiff gradient as its derivative rule), so tune's own jit does
-    # not recompile the 44-state diffrax solve and its reverse pass three more times (loss,
-    # constraint, and the constraint's jacfwd scaling, which diffrax's reverse-mode adjoint
-    # would not support); every trial point costs one forward and two reverse passes.
-    cache: dict = {}
-
-    def host(theta):
-        key = np.asarray(theta, dtype=np.float64).tobytes()
-        if key not in cache:
-            cache[key] = tuple(np.asarray(v, np.float64) for v in values_and_grads(theta))
-        return cache[key]
-
-    shapes = (jax.ShapeDtypeStruct((), jnp.float64),) * 2 + (
-        jax.ShapeDtypeStruct((2,), jnp.float64),
-    ) * 2
-
-    def callback(theta):
-        return jax.pure_callback(host, shapes, theta)
-
-    @jax.custom_jvp
-    def loss_theta(theta):
-        return callback(theta)[0]
-
-    @loss_theta.defjvp
-    def _loss_jvp(primals, tangents):
-        loss, _, dloss, _ = callback(primals[0])
-        return loss, dloss @ tangents[0]
-
-    @jax.custom_jvp
-    def gap_theta(theta):
-        return callback(theta)[1]
-
-    @gap_theta.defjvp
-    def _gap_jvp(primals, tangents):
-        _, gap, _, dgap = callback(primals[0])
-        return gap, dgap @ tangents[0]
-
-    def flat(d: Damper):
-        return jnp.stack([d.damper_c, d.damper_force_max])
+    # One solve per evaluation gives the loss and the gap (has_aux: the constraint reads the
+    # gap from the loss's aux), and forward mode carries the two tangents through it (the
+    # ForwardMode solve of step 2, which cannot be differentiated in reverse mode).
+    def loss(q):
+        out = evaluate_fwd(damper(q), stacked, speeds, tol)
+        return jnp.mean((rms_yaw(out) / rms0) ** 2), smooth_max_gap(out)
 
     t0 = time.perf_counter()
-    start = Damper(*TUNE_START)
     res = tune.minimize(
-        lambda d: loss_theta(flat(d)),
-        start,
+        loss,
+        p.replace(**dict(zip(DAMPER, TUNE_START, strict=True))),
         free={"damper_c": C_BOUNDS, "damper_force_max": F_BOUNDS},
-        constraints=lambda d: gap_theta(flat(d)) - 1e-3 * gap_limit_mm,
+        constraints=lambda q, gap: gap - 1e-3 * gap_limit_mm,
+        has_aux=True,
+        mode="forward",
         steps=steps,
         outer_rounds=rounds,
         tol=TUNE_TOL,
@@ -271,7 +235,7 @@ def run(args) -> dict:
     )
     t_tune = time.perf_counter() - t0
     tuned = res.params
-    out_tuned = evaluate(tuned, stacked, speeds, jnp.asarray(TOL_CHECK))
+    out_tuned = evaluate(damper(tuned), stacked, speeds, jnp.asarray(TOL_CHECK))
     m_tuned = metrics(out_tuned)
     loss_check = float(jnp.mean((rms_yaw(out_tuned) / rms0) ** 2))
     gap_check = max(m_tuned[k]["max_lateral_gap_any_bogie_mm"] for k in CURVES)
@@ -294,7 +258,7 @@ def run(args) -> dict:
             "loss_end": float(res.loss),
             "reason": res.reason,
             "n_loss_evals": int(res.n_loss_evals),
-            "n_solves": len(cache),
+            "n_solves": int(res.n_loss_evals),
             "time_s": t_tune,
             "resimulated": {
                 "rtol_atol": TOL_CHECK,
