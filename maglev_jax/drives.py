@@ -34,7 +34,7 @@ __all__ = ["Args", "ConstantSpeed", "Standing", "TakeOff", "Drive", "check_args"
 
 class ConstantSpeed(ParamModule):
     r"""Constant speed: :math:`x(t) = x_0 + v t`, ``start`` = x0 [m], ``speed`` = v [m/s] ≥ 0.
-    Source: the constant-speed runs of the papers (PAPERS.md §3–5)."""
+    Source: the constant-speed runs of the papers (docs/PAPERS.md §3–5)."""
 
     speed: jax.Array = eqx.field(converter=as_float)
     """Constant speed v [m/s], ≥ 0 (0: standing)."""
@@ -65,7 +65,7 @@ class ConstantSpeed(ParamModule):
 
 class Standing(ConstantSpeed):
     """Standing still at ``start`` [m] (``speed`` is 0 and may not be set otherwise). Source:
-    the standing-vehicle case of the EMS switch paper (PAPERS.md §5)."""
+    the standing-vehicle case of the EMS switch paper (docs/PAPERS.md §5)."""
 
     def __init__(self, start=0.0, speed=0.0):
         self.start = as_float(start)

@@ -4,7 +4,8 @@ Both are model-agnostic: a model enters as a function, so the same measures serv
 model (frequency domain) and every model with a state-space form (time domain).
 
 Frequency domain (:func:`frequency_domain_rms`). For speed V the guideway's one-sided temporal
-PSD is :math:`G_\omega(\omega) = G_\Omega(\omega/V)/V` (RIDE.md), optionally times the pad-averaging
+PSD is :math:`G_\omega(\omega) = G_\Omega(\omega/V)/V` (docs/RIDE.md), optionally times the
+pad-averaging
 factor (GA eq. 7); an output y with frequency response :math:`H_y` has
 
 .. math:: \sigma_y^2(V) = \int_{\omega_1}^{\omega_2} |W(\omega/2\pi)|^2\,|H_y(j\omega)|^2\,
@@ -109,7 +110,7 @@ def frequency_domain_rms(
 def guideway_inputs(profile, speed, dt, n_steps: int) -> jax.Array:
     r"""The default ``drive_inputs`` of :func:`time_domain_rms`: the guideway value r [m] and
     rate ṙ [m/s] a vehicle sees at constant ``speed`` [m/s], sampled every ``dt`` [s]
-    (``profile.sample``: r = h(V t), ṙ = V h'(V t), the moving-vehicle mapping of RIDE.md), as
+    (``profile.sample``: r = h(V t), ṙ = V h'(V t), the moving-vehicle mapping of docs/RIDE.md), as
     ``(n_steps, 2)`` = (r, ṙ) for the inputs ``("guideway", "guideway_rate")``."""
     r, rdot = profile.sample(speed, dt, n_steps)
     return jnp.stack([r, rdot], axis=1)
@@ -193,7 +194,7 @@ def time_domain_rms(
     Returns:
         ``{output: (n_speeds, n_seeds) RMS}`` in the output's unit ([m/s²] for accelerations,
         [m] for displacements). Source: exact discretisation in ``lti.lsim``; ISO 2631-1
-        weightings as in RIDE.md.
+        weightings as in docs/RIDE.md.
     """
     weightings = dict(weightings or {})
     unknown = set(weightings) - set(outputs)

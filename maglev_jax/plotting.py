@@ -23,7 +23,8 @@ def use_agg():
 
 def band_chart(ax, center_hz, band_rms, *, label=None, **kwargs):
     """Draw 1/3-octave band RMS values [m/s²] against band centre [Hz] on matplotlib log–log
-    axes ``ax`` (the layout of GA Fig. 2 / RIDE.md's one-third-octave bands); returns ``ax``."""
+    axes ``ax`` (the layout of GA Fig. 2 / docs/RIDE.md's one-third-octave bands); returns
+    ``ax``."""
     ax.loglog(
         np.asarray(center_hz), np.asarray(band_rms), marker="o", ms=3.5, label=label, **kwargs
     )

@@ -1,7 +1,7 @@
 r"""Time-domain simulation of nonlinear models with diffrax.
 
 A model exposes ``vector_field(t, y, args) -> dy/dt`` and optionally ``outputs(t, y, args) ->
-dict`` (ARCHITECTURE.md). :func:`simulate` wraps ``diffrax.diffeqsolve`` and returns a
+dict`` (docs/ARCHITECTURE.md). :func:`simulate` wraps ``diffrax.diffeqsolve`` and returns a
 :class:`Trajectory` with the saved times and states, the named outputs evaluated at the saved
 times, solver statistics and the result code.
 

@@ -1,5 +1,5 @@
 r"""EMS vehicle crossing the curved segmented switch: contact speed, its gradient, and a tuning
-that raises it (EMS switch paper case 2, Figs. 17–20; PAPERS.md §5).
+that raises it (EMS switch paper case 2, Figs. 17–20; docs/PAPERS.md §5).
 
 1. Crossings at constant speeds (5–25 km/h) in one batched (``vmap``) call of
    ``models.ems_switch.run``: the maximum lateral gap change of any bogie against speed, and the

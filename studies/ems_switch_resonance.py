@@ -1,5 +1,5 @@
 r"""EMS vehicle standing on the elastic segmented switch under a swept shaker force (EMS switch
-paper case 1, Figs. 13–16; PAPERS.md §5).
+paper case 1, Figs. 13–16; docs/PAPERS.md §5).
 
 The vehicle levitates at rest with bogies 1–6 over the long span; a swept sine
 F = 1e4 N · sin(2π(f0 t + ½ r t²)) acts vertically and laterally at the centre of each of the three

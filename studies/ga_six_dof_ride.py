@@ -1,4 +1,5 @@
-r"""GA Urban Maglev six-dof ride at 20 m/s over a rough guideway (GA §5.3–5.4; PAPERS.md §1a, §1d).
+r"""GA Urban Maglev six-dof ride at 20 m/s over a rough guideway (GA §5.3–5.4; docs/PAPERS.md §1a,
+§1d).
 
 The six-dof rigid vehicle (``models.eds_rigid6dof``: car body on four corner spring–dampers over
 the magnetic frame, Halbach forces at 1/3 and 2/3 of each of the four pads, LSM guidance/lift and

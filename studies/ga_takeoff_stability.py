@@ -1,4 +1,4 @@
-r"""GA Urban Maglev take-off and surge–heave stability (GA §5.2–5.4, Fig. 6; PAPERS.md §1c).
+r"""GA Urban Maglev take-off and surge–heave stability (GA §5.2–5.4, Fig. 6; docs/PAPERS.md §1c).
 
 1. Take-off from rest on the landing wheels, LSM thrust eq. 21 (a = 0.5e6 N/m) commanding 1 m/s²
    to 9 m/s, without (b = 0) and with strong motor damping (b = 20 000 N·s/m): x, z, vx, ax

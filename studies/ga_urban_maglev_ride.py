@@ -1,4 +1,4 @@
-r"""GA Urban Maglev ride quality (GA paper Fig. 2; PAPERS.md §1a).
+r"""GA Urban Maglev ride quality (GA paper Fig. 2; docs/PAPERS.md §1a).
 
 1/3-octave band RMS car-body acceleration (1–80 Hz) of the two-dof heave model at 20 m/s for the
 two roughness models — the constrained random walk of 15 m modules (GA eq. 2) and its power-law

@@ -1,6 +1,6 @@
 r"""KIMM urban maglev: two coupled EMS cars through the 60 m and 180 m test curves with and
 without the inter-car yaw damper, then a gradient-based sizing of the damper (KIMM paper;
-PAPERS.md §4; model ``maglev_jax.models.intercar_curving``).
+docs/PAPERS.md §4; model ``maglev_jax.models.intercar_curving``).
 
 1. Both KIMM curves — R = 60 m entered through 200 m-radius arcs at 20 km/h with 2° cant,
    R = 180 m with 30 m clothoids at 40 km/h with 2.5° cant

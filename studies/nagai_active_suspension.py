@@ -1,5 +1,5 @@
 r"""Optimal active secondary suspension of a repulsive maglev vehicle (Nagai, Moran & Tanaka
-1990; PAPERS.md §2) with the differentiable LQR of ``maglev_jax.control.lqr``.
+1990; docs/PAPERS.md §2) with the differentiable LQR of ``maglev_jax.control.lqr``.
 
 1. Step responses (guideway step x0 = 1(t)) of car body and truck, passive against LQR-active:
    the laboratory model (Table 1) at the paper's H = 3.2e12 and the full-size MLU001 (Table 2)

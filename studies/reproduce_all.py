@@ -61,12 +61,12 @@ ROOT = HERE.parent
 
 PAPERS = {
     "ga": "GA Urban Maglev (EDS, Halbach arrays): ride quality, take-off stability, six-dof "
-    "(PAPERS.md §1)",
-    "nagai": "Nagai, Moran & Tanaka 1990: optimal active secondary suspension (PAPERS.md §2)",
+    "(docs/PAPERS.md §1)",
+    "nagai": "Nagai, Moran & Tanaka 1990: optimal active secondary suspension (docs/PAPERS.md §2)",
     "transrapid": "Hägele & Dignath 2008: Transrapid vertical dynamics over elastic-supported "
-    "girders (PAPERS.md §3)",
-    "kimm": "KIMM urban maglev: inter-car yaw damper in curves (PAPERS.md §4)",
-    "ems_switch": "EMS vehicle over an elastic segmented switch, Korea (PAPERS.md §5)",
+    "girders (docs/PAPERS.md §3)",
+    "kimm": "KIMM urban maglev: inter-car yaw damper in curves (docs/PAPERS.md §4)",
+    "ems_switch": "EMS vehicle over an elastic segmented switch, Korea (docs/PAPERS.md §5)",
     "tools": "Benchmarks and general tools (no paper)",
 }
 

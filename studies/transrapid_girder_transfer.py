@@ -1,6 +1,6 @@
 r"""Transrapid train crossing rigid girders on elastomer bearings: foundation force and torque,
 spectra of the girder motion, and the bearing stiffness/damping study (Hägele & Dignath 2008,
-Figs. 8, 12–14; PAPERS.md §3).
+Figs. 8, 12–14; docs/PAPERS.md §3).
 
 1. The magnet's force and torque factors over one 9.3 m girder (the paper's Fig. 8) from the
    precomputed tables of ``magnets.transrapid``.

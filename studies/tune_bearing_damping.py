@@ -1,12 +1,12 @@
 r"""Tuning the Transrapid girders' elastomer bearings against foundation vibration: the gradient
 of a foundation-vibration measure with respect to the bearing stiffness and damping, and a tuned
-bearing within stated limits (Hägele & Dignath 2008 §5.4, Fig. 14; PAPERS.md §3).
+bearing within stated limits (Hägele & Dignath 2008 §5.4, Fig. 14; docs/PAPERS.md §3).
 
 Measure: at 100 km/h, the RMS of the foundation force and of the foundation torque in the
 pole-period band (ideal FFT band-pass ±10 % around v/τ_p = 107.5 Hz over the whole pass,
 ``transrapid_vertical.band_rms``; the foundation under joint 1), normalised by F0 and M0 and
 added: J = RMS_pole(F)/F0 + RMS_pole(M)/M0 [-]. The pole period is where the bearings matter
-(PAPERS.md §3; the magnet period, 9 Hz, is quasi-static for 63/100 Hz girders).
+(docs/PAPERS.md §3; the magnet period, 9 Hz, is quasi-static for 63/100 Hz girders).
 
 1. dJ/dk and dJ/dd (per girder end) by reverse-mode autodiff through the diffrax solve, checked
    against central finite differences (relative step 1e-3).

@@ -1,13 +1,13 @@
 r"""Gradient-based tuning of the GA heave model's suspension, against a grid and Nelder–Mead.
 
 Minimise the ISO 2631-1 Wk-weighted RMS car-body acceleration averaged over 10, 20, 30 and
-45 m/s on the German high-disturbance vertical spectrum (ORE B176, RIDE.md) with pad averaging
+45 m/s on the German high-disturbance vertical spectrum (ORE B176, docs/RIDE.md) with pad averaging
 (Lp = 3.6 m), over the secondary stiffness k2, secondary damping c2 and primary damping c1:
 
 - bounds: secondary undamped frequency √(k2/m2)/2π in 0.6–1.5 Hz, c2 in 1e3–3e5 N·s/m,
   c1 in 0–1e5 N·s/m;
 - constraints at every speed: 3σ secondary stroke ≤ 15 mm and 3σ gap variation ≤ 5 mm;
-- every RMS integrated over 0.1–100 Hz, one-sided PSDs (RIDE.md); start: the paper's design.
+- every RMS integrated over 0.1–100 Hz, one-sided PSDs (docs/RIDE.md); start: the paper's design.
 
 Compared with (a) a dense 100 × 100 grid over k2 × c2 at c1 = 0 and a coarser 3-D grid (each one
 compiled call), and (b) ``scipy.optimize.minimize(method="Nelder-Mead")`` on the same penalised

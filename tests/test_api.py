@@ -1,13 +1,14 @@
 """The public API's consistency (issue 10): every public module lists its surface in ``__all__``;
 every public function and class there has a docstring that states units and a source; every
-parameter Module field documents its unit; every model follows the same contract (ARCHITECTURE.md
+parameter Module field documents its unit; every model follows the same contract
+(docs/ARCHITECTURE.md
 "Core contracts").
 
 Rules, so that a failure says what to write:
 
 - units: a bracketed unit such as ``[m]``, ``[N·s/m]``, ``[rad/s]`` or ``[-]`` (dimensionless),
   or the words "dimensionless" / "no physical units" for a name that carries no quantity;
-- source: a paper reference (``PAPERS.md §3``, ``eq. 12``, ``Table 4``, ``Fig. 6``, a year, "et
+- source: a paper reference (``docs/PAPERS.md §3``, ``eq. 12``, ``Table 4``, ``Fig. 6``, a year, "et
   al"), a standard (``ISO 2631``), a named method or library (Riccati, Welch, diffrax, optax, ...)
   or an explicit ``Source:`` line ("Source: assumed — why" counts);
 - a parameter Module's fields: each field has a docstring (the string right below it) with a

@@ -1,4 +1,4 @@
-"""EMS gap controller and the single-magnet loop (EMS switch paper §2.3, Table 4; PAPERS.md
+"""EMS gap controller and the single-magnet loop (EMS switch paper §2.3, Table 4; docs/PAPERS.md
 §5): observer transfer functions, open/closed-loop poles, margins, nonlinear linearisation,
 rail and force steps; the EMSBlock over a moving guideway and under a user's quarter-vehicle."""
 

@@ -347,7 +347,7 @@ def test_switch_rejects_bad_values(field, lengths, knees):
 
 
 def test_chord_offset_of_a_bogie_spanning_a_knee(switch):
-    half = 1.3  # 2.6 m bogie (PAPERS.md §5)
+    half = 1.3  # 2.6 m bogie (docs/PAPERS.md §5)
     knee = 8.4
     e_knee = ge.chord_offset(switch, knee, knee - half, knee + half)
     np.testing.assert_allclose(e_knee, -half * math.sin(KNEE / 2), rtol=1e-12)

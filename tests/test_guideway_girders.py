@@ -1,5 +1,5 @@
 """Tests for maglev_jax.guideway.girders: the modal model of the Korean segmented switch
-(PAPERS.md §5, eqs. 17–21, Tables 5–6)."""
+(docs/PAPERS.md §5, eqs. 17–21, Tables 5–6)."""
 
 import math
 
@@ -315,7 +315,7 @@ def test_preset_option_and_overrides():
     np.testing.assert_array_equal(gi.damping_ratios(stiff), 0.0)
 
 
-# Rigid girders on bearings (Transrapid, PAPERS.md §3) --------------------------------------------
+# Rigid girders on bearings (Transrapid, docs/PAPERS.md §3) ----------------------------------------
 
 
 @pytest.fixture(scope="module")
@@ -334,7 +334,7 @@ def rigid_state_matrix(g):
 
 
 def test_rigid_bearing_stiffness_from_40um(rigid):
-    """PAPERS.md §3: the bearings compress 40 µm under the full vehicle load (3 magnets of the
+    """docs/PAPERS.md §3: the bearings compress 40 µm under the full vehicle load (3 magnets of the
     60 t middle section on a girder); a centred static load of that size gives exactly 40 µm."""
     load = 3 * 7500.0 * STANDARD_GRAVITY
     k = gi.bearing_stiffness_from_compression(load, 40e-6)
@@ -353,7 +353,7 @@ def test_rigid_bearing_stiffness_from_40um(rigid):
 
 def test_rigid_eigenfrequencies_match_closed_form_and_paper(rigid):
     """Undamped: the eigenvalues of the state matrix are ±j√(2k/m), ±j√(2ka²/I): 63 and 100 Hz
-    (PAPERS.md §3)."""
+    (docs/PAPERS.md §3)."""
     undamped = gi.RigidGirders.transrapid(damping_ratio=0.0, n_girders=1)
     lam = np.linalg.eigvals(rigid_state_matrix(undamped))
     f = np.sort(np.abs(lam.imag))[::2] / (2 * math.pi)

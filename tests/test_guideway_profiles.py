@@ -131,7 +131,7 @@ def test_ifft_equals_explicit_sum_even_and_odd():
 
 
 def test_explicit_sum_is_ride_formula():
-    """Independent numpy evaluation of RIDE.md's sum with the phases the key draws."""
+    """Independent numpy evaluation of docs/RIDE.md's sum with the phases the key draws."""
     n_fft, dx, x0 = SMALL_N, SMALL_DX, 7.0
     prof = pr.synthesize(
         jax.random.key(4), GERMAN_LOW, n_fft * dx, dx, method="sum", x0=x0, alignment=GERMAN_LOW

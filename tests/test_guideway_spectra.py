@@ -10,7 +10,7 @@ from scipy import integrate, signal
 
 from maglev_jax.guideway import spectra as sp
 
-# GA Urban Maglev case (PAPERS.md §1a)
+# GA Urban Maglev case (docs/PAPERS.md §1a)
 SIGMA = 3e-3  # m
 L_MOD = 15.0  # m
 SPEED = 20.0  # m/s

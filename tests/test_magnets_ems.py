@@ -1,4 +1,4 @@
-"""EMS electromagnet (EMS switch paper eqs. 3–11; PAPERS.md §5): force, inductance, voltage
+"""EMS electromagnet (EMS switch paper eqs. 3–11; docs/PAPERS.md §5): force, inductance, voltage
 equation, linearisation signs, vertical/lateral split."""
 
 import math
@@ -35,7 +35,7 @@ def test_linearization_equals_jacfwd_and_printed_signs():
     assert float(lin["K_i"]) > 0 and float(lin["K_z"]) > 0
     assert float(lin["L0"]) == pytest.approx(float(ems.inductance(P, 0.008)), rel=1e-14)
     assert float(lin["v0"]) == pytest.approx(1.5 * 24.0)
-    # closed forms of PAPERS.md §5
+    # closed forms of docs/PAPERS.md §5
     assert float(lin["K_i"]) == pytest.approx(MU0N2A * 24 / (2 * 0.008**2))
     assert float(lin["K_z"]) == pytest.approx(MU0N2A * 24**2 / (2 * 0.008**3))
     # motional coefficient of the voltage equation ∂ψ/∂z is −K_i; K_i² = L0 K_z

@@ -1,5 +1,6 @@
 """Tests for maglev_jax.magnets.transrapid: the Transrapid magnet's force/torque tables
-(PAPERS.md §3; Hägele & Dignath 2008 §2.2.4, §4.3, Fig. 8) against direct quadrature of the line
+(docs/PAPERS.md §3; Hägele & Dignath 2008 §2.2.4, §4.3, Fig. 8) against direct quadrature of the
+line
 load, their telescoping shares, continuity, gradients and input checks."""
 
 import math
@@ -38,7 +39,7 @@ def quadrature_share(geom, x_m, x_cut, n=100_001):
 
 
 def test_geometry_preset(geom):
-    """PAPERS.md §3: 12 poles on about 0.258 m, 36 slots per 3.1 m magnet."""
+    """docs/PAPERS.md §3: 12 poles on about 0.258 m, 36 slots per 3.1 m magnet."""
     np.testing.assert_allclose(geom.pole_pitch, 3.1 / 12, rtol=1e-12)
     assert abs(float(geom.pole_pitch) - 0.258) < 1e-3
     np.testing.assert_allclose(geom.slot_pitch, 3.1 / 36, rtol=1e-12)

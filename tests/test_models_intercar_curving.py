@@ -1,4 +1,4 @@
-"""Two coupled EMS cars in curves with an inter-car yaw damper (KIMM paper, PAPERS.md §4): the
+"""Two coupled EMS cars in curves with an inter-car yaw damper (KIMM paper, docs/PAPERS.md §4): the
 quasi-static lateral balance in the steady arc, the settled simulation against it, straight-track
 rest and mirror symmetry, yaw-acceleration peaks at the curvature changes, the damper's effect,
 gradients against finite differences, batching, bad input."""

@@ -1,4 +1,5 @@
-"""Tests for maglev_jax.models.transrapid_vertical (PAPERS.md §3; Hägele & Dignath 2008): presets,
+"""Tests for maglev_jax.models.transrapid_vertical (docs/PAPERS.md §3; Hägele & Dignath 2008):
+presets,
 statics against an independent quadrature of the magnets' line loads, the girder modes inside
 the coupled model, continuity across girder joints, spectral peaks at v/λ, the bearing-damping
 trend and bad input."""

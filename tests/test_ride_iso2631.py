@@ -10,7 +10,7 @@ from scipy import signal
 
 from maglev_jax.ride import iso2631
 
-# (f1, f2, f3, f4, Q4, f5, Q5, f6, Q6, K), typed from RIDE.md's table; None = stage absent.
+# (f1, f2, f3, f4, Q4, f5, Q5, f6, Q6, K), typed from docs/RIDE.md's table; None = stage absent.
 PARAMS = {
     "Wk": (0.4, 100.0, 12.5, 12.5, 0.63, 2.37, 0.91, 3.35, 0.91, 1.0),
     "Wd": (0.4, 100.0, 2.0, 2.0, 0.63, None, None, None, None, 1.0),

@@ -13,7 +13,7 @@ from maglev_jax.ride import sperling
 def b_z_hand(f):
     """B_z as the magnitude of a rational function of x = j f (a different code path):
     B_z = 0.588 |sqrt(1.911) x + 0.25 x^2| / |1 + 1.563 x + 0.277 x^2 + 0.0368 x^3|,
-    whose squared real/imaginary parts reproduce RIDE.md's formula."""
+    whose squared real/imaginary parts reproduce docs/RIDE.md's formula."""
     x = 1j * np.asarray(f, dtype=float)
     num = np.polyval([0.25, math.sqrt(1.911), 0.0], x)
     den = np.polyval([0.0368, 0.277, 1.563, 1.0], x)
@@ -32,7 +32,7 @@ def test_weighting_matches_hand_evaluation():
 
 
 def test_constants_of_the_two_wz_forms():
-    # RIDE.md's 4.42 is (2e4)^0.15 = 4.41728 rounded: the two forms differ by 0.062 %.
+    # docs/RIDE.md's 4.42 is (2e4)^0.15 = 4.41728 rounded: the two forms differ by 0.062 %.
     assert (2e4) ** 0.15 == pytest.approx(4.41728, rel=1e-5)
     assert 4.42 / (2e4) ** 0.15 - 1 == pytest.approx(6.16e-4, rel=1e-2)
 

@@ -1,4 +1,4 @@
-"""studies/ems_switch_contact_speed.py (EMS switch paper case 2, PAPERS.md §5): the contact
+"""studies/ems_switch_contact_speed.py (EMS switch paper case 2, docs/PAPERS.md §5): the contact
 speed, its gradient against finite differences and the tuning in smoke mode, and its headline
 rows on hand-made summaries (calibrated rows, a tuned design without contact in the range)."""
 

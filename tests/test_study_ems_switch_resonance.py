@@ -1,4 +1,4 @@
-"""studies/ems_switch_resonance.py (EMS switch paper case 1, PAPERS.md §5): levitation through
+"""studies/ems_switch_resonance.py (EMS switch paper case 1, docs/PAPERS.md §5): levitation through
 the long span's resonances in smoke mode, the coupled linearisation against a time-domain dwell,
 and its headline rows on a hand-made summary."""
 

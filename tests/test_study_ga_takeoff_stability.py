@@ -13,7 +13,7 @@ def mod():
 
 
 def test_ga_takeoff_stability_smoke(mod, tmp_path):
-    """PAPERS.md §1c: lift-off near 2.9 s; oscillations persist without motor damping and decay
+    """docs/PAPERS.md §1c: lift-off near 2.9 s; oscillations persist without motor damping and decay
     with b = 20 000; the stability map's boundary agrees with simulations on both sides."""
     s = mod.main(["--smoke", "--out", str(tmp_path)])
     for name in ("ga_takeoff.png", "ga_stability_map.png", "summary.json"):

@@ -36,7 +36,7 @@ def test_ga_outputs_written(ga):
 
 
 def test_ga_headline_results(ga):
-    """PAPERS.md §1a: peaks near 0.8-0.9 and 11-12 Hz; pad averaging lowers the primary band
+    """docs/PAPERS.md §1a: peaks near 0.8-0.9 and 11-12 Hz; pad averaging lowers the primary band
     about tenfold; below the ISO 1 h reduced-comfort boundary; full rides smoother than empty."""
     _, s = ga
     secondary, primary = sorted(s["peak_hz"])

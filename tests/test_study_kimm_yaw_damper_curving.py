@@ -1,4 +1,4 @@
-"""studies/kimm_yaw_damper_curving.py (PAPERS.md §4) in smoke mode: both curves with and
+"""studies/kimm_yaw_damper_curving.py (docs/PAPERS.md §4) in smoke mode: both curves with and
 without the damper, the tuning loss's gradient against central finite differences, the
 constrained tuning and its re-simulation, the summary's shape and the figures; and its headline
 rows on a hand-made summary."""

@@ -18,7 +18,7 @@ def nagai(tmp_path_factory):
 
 
 def test_nagai_headline_results(nagai):
-    """PAPERS.md §2: lab overshoot about 85 % -> under 25 %, shorter settling; PSD cut around
+    """docs/PAPERS.md §2: lab overshoot about 85 % -> under 25 %, shorter settling; PSD cut around
     the resonances that grows with H and a rise at high frequency; the common fixed point at
     √(k1/m1); MLU001 undershoot growing with H; gap peak smallest near α = 2.5 and ride comfort
     improving with α; every closed loop stable; the tuned design feasible and better."""

@@ -1,4 +1,4 @@
-"""studies/transrapid_girder_transfer.py (Hägele & Dignath 2008, PAPERS.md §3): the spectral
+"""studies/transrapid_girder_transfer.py (Hägele & Dignath 2008, docs/PAPERS.md §3): the spectral
 peaks, damping trends and figures in smoke mode, and its headline rows on a hand-made summary
 (calibrated eigenfrequencies, the softer bearing's row)."""
 

@@ -1,4 +1,4 @@
-"""studies/tune_bearing_damping.py (Hägele & Dignath 2008 §5.4, PAPERS.md §3): the bearing
+"""studies/tune_bearing_damping.py (Hägele & Dignath 2008 §5.4, docs/PAPERS.md §3): the bearing
 tuning's gradient against finite differences and two tuning steps in smoke mode, and its
 headline rows (smoke: the tuning runs; full: the tuned bearing) on hand-made summaries."""
 

@@ -1,5 +1,5 @@
 r"""LSM propulsion control: the commanded motion and the position/velocity feedback of the GA
-Urban Maglev's linear synchronous motor (GA eq. 21; PAPERS.md §1c). Used by
+Urban Maglev's linear synchronous motor (GA eq. 21; docs/PAPERS.md §1c). Used by
 :mod:`maglev_jax.models.eds_takeoff` and :mod:`maglev_jax.models.eds_rigid6dof`.
 """
 
@@ -18,7 +18,7 @@ def commanded_motion(t, accel=1.0, v_cruise=9.0):
 
     Returns ``(x_des, v_des)`` [m, m/s]; continuous in t, v_des has a kink at t_c (pass t_c to
     ``simulate(jump_ts=...)``). ``t`` [s] may be any array; negative t means the vehicle waits.
-    Source: the GA take-off manoeuvre (PAPERS.md §1c: 1 m/s² from rest to 9 m/s).
+    Source: the GA take-off manoeuvre (docs/PAPERS.md §1c: 1 m/s² from rest to 9 m/s).
     """
     check_positive("accel", accel, unit="m/s²")
     check_positive("v_cruise", v_cruise, unit="m/s")

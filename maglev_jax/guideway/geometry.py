@@ -11,7 +11,7 @@ obeys
     θ(s) = θ(0) + \int_0^s κ(u)\,du, \qquad
     x(s) = \int_0^s \cos θ\,du, \qquad y(s) = \int_0^s \sin θ\,du
 
-with the curvature ``κ`` [1/m] (> 0 turning left). KIMM's guideway frame (PAPERS.md §4, eq. 2)
+with the curvature ``κ`` [1/m] (> 0 turning left). KIMM's guideway frame (docs/PAPERS.md §4, eq. 2)
 rotates by this heading ``φ = θ`` about the vertical and then by the cant ``ψ`` about the
 tangent.
 
@@ -27,8 +27,8 @@ tangent.
   :meth:`CompoundAlignment.curve` (symmetric curves from a radius and an arc length or a
   deflection, with clothoid or easement-arc transitions; a transition longer than the
   deflection allows is an error) and :meth:`CompoundAlignment.kimm_curve` (the KIMM curves,
-  the 60 m one entered through a 200 m-radius arc as the paper has it; PAPERS.md §4).
-* :class:`SegmentedSwitch` — the Korean segmented switch (PAPERS.md §5): rigid straight
+  the 60 m one entered through a 200 m-radius arc as the paper has it; docs/PAPERS.md §4).
+* :class:`SegmentedSwitch` — the Korean segmented switch (docs/PAPERS.md §5): rigid straight
   segments whose joints each turn the heading by a knee angle (2.3°). The heading is piecewise
   constant with *physical* jumps and ``y(s)`` has kinks at the knees (continuous, with a slope
   jump). Nothing is smoothed: a vector field that reads the heading (or the girder deflection,
@@ -122,7 +122,8 @@ class _Path(Protocol):
 class CompoundAlignment(ParamModule):
     r"""A horizontal alignment made of ``n`` elements of linearly varying curvature — tangents,
     clothoids, circular and compound arcs, curvature steps between them — with a cant ramp
-    (PAPERS.md §4: the KIMM 60 m curve is entered through a 200 m-radius arc, a compound curve).
+    (docs/PAPERS.md §4: the KIMM 60 m curve is entered through a 200 m-radius arc, a compound
+    curve).
 
     Element k spans ``[p_k, p_{k+1}]`` (``p_0 = 0``, ``p_{k+1} = p_k + ℓ_k``); in its coordinate
     ``u = s − p_k ∈ [0, ℓ_k]``
@@ -195,7 +196,7 @@ class CompoundAlignment(ParamModule):
         turn: str = "left",
     ) -> CompoundAlignment:
         r"""Tangent → clothoid → circular arc → clothoid → tangent, with a cant ramp [m, rad]
-        (PAPERS.md §4; the KIMM test track's layout).
+        (docs/PAPERS.md §4; the KIMM test track's layout).
 
         Elements: the entry tangent (length ``entry_tangent``, from s = 0 to TS), a clothoid of
         ``transition_length`` L_t (κ from 0 to ±1/R), the arc of ``radius`` R and
@@ -254,7 +255,7 @@ class CompoundAlignment(ParamModule):
         turn: str = "left",
     ) -> CompoundAlignment:
         r"""A symmetric curve [m, rad]: entry tangent → transition → arc of ``radius`` →
-        transition → exit tangent (PAPERS.md §4; KIMM §2.1).
+        transition → exit tangent (docs/PAPERS.md §4; KIMM §2.1).
 
         The transition is a clothoid of ``transition_length`` [m] (κ from 0 to 1/R), or an
         easement arc of ``easement_radius`` > ``radius`` [m] and ``easement_length`` [m]
@@ -339,7 +340,7 @@ class CompoundAlignment(ParamModule):
 
     @classmethod
     def kimm_curve(cls, radius: float = 180.0, **overrides) -> CompoundAlignment:
-        r"""The KIMM test-track curves (PAPERS.md §4; KIMM §2.1 and Table 1) [m, rad].
+        r"""The KIMM test-track curves (docs/PAPERS.md §4; KIMM §2.1 and Table 1) [m, rad].
 
         ``radius`` 180 m: 30 m clothoids (§2.1) and 2.5° cant (Table 1 read column-wise; the
         §2.1 text's "38 cant angle" is OCR for 3°, the test track's value — Table 1 is the
@@ -462,7 +463,7 @@ class CompoundAlignment(ParamModule):
 
         (> 0 when the centreline lies to the left of the tangent; κx²/2 on an arc). The
         magnet–rail and body–body offsets of a rigid body referenced to the track frame at s
-        (KIMM eq. 1's r_tm, linearised; PAPERS.md §4); ∂e/∂s = θ(s + x) − θ(s) − xκ(s)."""
+        (KIMM eq. 1's r_tm, linearised; docs/PAPERS.md §4); ∂e/∂s = θ(s + x) − θ(s) − xκ(s)."""
         s, x = as_float(s), as_float(x)
         return self.heading_integral(s + x) - self.heading_integral(s) - x * self.heading(s)
 
@@ -482,7 +483,7 @@ class CompoundAlignment(ParamModule):
     @_kernel
     def unbalanced_acceleration(self, s, speed, g: float = STANDARD_GRAVITY) -> jax.Array:
         r"""Signed lateral acceleration not balanced by the cant, in the track plane [m/s²]:
-        ``V²κ(s)·cos φ − g·sin φ`` for the speed V [m/s] (PAPERS.md §4). For a left turn it is
+        ``V²κ(s)·cos φ − g·sin φ`` for the speed V [m/s] (docs/PAPERS.md §4). For a left turn it is
         > 0 when the centrifugal force (towards −y, the outside) exceeds the cant's share of
         gravity (for a right turn, < 0 in that case); ``g`` defaults to
         :data:`maglev_jax.constants.STANDARD_GRAVITY`."""
@@ -531,7 +532,7 @@ class CompoundAlignment(ParamModule):
 
 class SegmentedSwitch(ParamModule):
     r"""A segmented switch laid in a curve: rigid straight segments with knees at the joints
-    (PAPERS.md §5; Korean switch, paper §1 and Fig. 2).
+    (docs/PAPERS.md §5; Korean switch, paper §1 and Fig. 2).
 
     Segment k (k = 0..n−1) spans ``[p_k, p_{k+1}]`` with the joint positions
     ``p = (0, ℓ_0, ℓ_0 + ℓ_1, …, L)``. Joint j turns the heading by ``knee_angles[j]``: joint 0 is
@@ -575,7 +576,7 @@ class SegmentedSwitch(ParamModule):
 
     @classmethod
     def korea_urban(cls, **overrides) -> SegmentedSwitch:
-        r"""The Korean urban-maglev segmented switch (PAPERS.md §5; paper §1, §2.4, Fig. 2, 9).
+        r"""The Korean urban-maglev segmented switch (docs/PAPERS.md §5; paper §1, §2.4, Fig. 2, 9).
 
         Segments (4.2, 4.2, 17.5) m — short span #1, short span #2, long span, in the order of
         the paper's eq. 21 (reading: the travel order is not stated; Fig. 13 only shows the
@@ -689,7 +690,7 @@ def chord_offset(path: _Path, s, s_rear, s_front) -> jax.Array:
     ``−R(1 − cos(c/2R)) ≈ −c²/(8R)`` at its middle (both negative for a left turn, whose
     centreline bulges to the right of the chord). ``path`` is a :class:`CompoundAlignment` or a
     :class:`SegmentedSwitch` (anything with ``position(s) -> (x, y)``); the arguments broadcast.
-    Used for the bogie spanning a knee of the segmented switch (PAPERS.md §5).
+    Used for the bogie spanning a knee of the segmented switch (docs/PAPERS.md §5).
     """
     xr, yr = path.position(s_rear)
     xf, yf = path.position(s_front)

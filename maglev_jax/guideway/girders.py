@@ -1,6 +1,6 @@
 r"""Guideway girders: flexible girders by mode superposition (the elastic segmented switch of
-PAPERS.md §5, EMS segmented-switch paper, §2.4, eqs. 17–21, Tables 5–6), and rigid girders on
-spring–damper bearings (the Transrapid guideway of PAPERS.md §3, Hägele & Dignath 2008 §2.2.2),
+docs/PAPERS.md §5, EMS segmented-switch paper, §2.4, eqs. 17–21, Tables 5–6), and rigid girders on
+spring–damper bearings (the Transrapid guideway of docs/PAPERS.md §3, Hägele & Dignath 2008 §2.2.2),
 see :class:`RigidGirders` below.
 
 Modal (flexible) girders
@@ -24,7 +24,7 @@ its shape is
 
     Ψ_j(x) = \sin\bigl(n_j π (x − a_j)/ℓ_j\bigr) \quad (a_j < x < a_j + ℓ_j), \qquad 0 \text{ else}
 
-(the paper's ANSYS shapes are not given; PAPERS.md: "use the simply supported beam shapes").
+(the paper's ANSYS shapes are not given; docs/PAPERS.md: "use the simply supported beam shapes").
 Normalisation: unit amplitude (max |Ψ| = 1, the paper's "normalized mode shape", Fig. 10b), so
 ``q`` of a first mode is its mid-span deflection and the tabulated modal masses refer to
 unit-amplitude shapes. For a uniform beam that implies the mass per length ``2m̂/ℓ``:
@@ -41,7 +41,7 @@ deflection as −1.7 mm).
 direction being zero, so the generalized forces of vertical and lateral loads simply add:
 ``Q = Ψ_vᵀ F_v + Ψ_lᵀ F_l`` (the paper's combined Ψ of eq. 21).
 
-Rigid girders on bearings (Transrapid, PAPERS.md §3)
+Rigid girders on bearings (Transrapid, docs/PAPERS.md §3)
 ----------------------------------------------------
 :class:`RigidGirders`: ``n_girders`` identical rigid girders of length ℓ end to end from
 ``start`` (joints ``x_j = start + j·ℓ``), each with heave z and pitch β (the paper's eq. 2
@@ -120,10 +120,10 @@ def _is_int(v) -> bool:
 
 
 class ModalGirders(ParamModule):
-    r"""Modal model of flexible girder segments (PAPERS.md §5, eqs. 17–21). Per mode j: the
+    r"""Modal model of flexible girder segments (docs/PAPERS.md §5, eqs. 17–21). Per mode j: the
     segment it lives on, its direction, its half-wave number n (shape ``sin(nπξ/ℓ)``), and its
     modal mass, stiffness and damping (diagonal M̂, K̂, Ĉ). Units: lengths [m], masses [kg],
-    stiffness [N/m], damping [N·s/m]. Source: PAPERS.md §5 (EMS switch paper Tables 5–6).
+    stiffness [N/m], damping [N·s/m]. Source: docs/PAPERS.md §5 (EMS switch paper Tables 5–6).
 
     Concrete values are validated (``ValueError`` naming the field): segment lengths and modal
     masses and stiffnesses finite and > 0, damping finite and >= 0, per-mode arrays of shape
@@ -188,7 +188,7 @@ class ModalGirders(ParamModule):
 
     @classmethod
     def korea_switch(cls, *, long_lateral_2nd: str = "as_printed", **overrides) -> ModalGirders:
-        r"""The Korean segmented switch's eight modes (PAPERS.md §5; paper Tables 5–6, eq. 21).
+        r"""The Korean segmented switch's eight modes (docs/PAPERS.md §5; paper Tables 5–6, eq. 21).
 
         Segments (4.2, 4.2, 17.5) m = short span #1, short span #2, long span (the order of
         :meth:`SegmentedSwitch.korea_urban
@@ -203,7 +203,7 @@ class ModalGirders(ParamModule):
         The long span's 2nd lateral mode (``long_lateral_2nd``):
 
         * ``"as_printed"`` (default): Table 6 as printed, k̂ = 1.3e9 N/m, ĉ = 2.2e5 N·s/m, with
-          Table 5's 2184.8 kg: 122.7 Hz, damping ratio 6.5 %. (PAPERS.md lists its frequency as
+          Table 5's 2184.8 kg: 122.7 Hz, damping ratio 6.5 %. (docs/PAPERS.md lists its frequency as
           "–".)
         * ``"corrected"``: k̂ = 1.3e8 N/m, ĉ = 2.2e4 N·s/m (one decade less each): 38.8 Hz,
           damping ratio 2.1 %. Table 5 of the raw paper text does give this mode, at 39.4 Hz
@@ -254,13 +254,13 @@ class ModalGirders(ParamModule):
 
 
 def natural_frequencies_hz(g: ModalGirders) -> jax.Array:
-    r"""Undamped modal frequencies √(k̂/m̂)/2π [Hz], shape (n_modes,). Source: PAPERS.md §5
+    r"""Undamped modal frequencies √(k̂/m̂)/2π [Hz], shape (n_modes,). Source: docs/PAPERS.md §5
     (EMS switch paper eq. 19, Table 5)."""
     return jnp.sqrt(g.modal_stiffness / g.modal_mass) / (2 * math.pi)
 
 
 def damping_ratios(g: ModalGirders) -> jax.Array:
-    r"""Modal damping ratios ζ = ĉ/(2√(k̂ m̂)) [-], shape (n_modes,). Source: PAPERS.md §5
+    r"""Modal damping ratios ζ = ĉ/(2√(k̂ m̂)) [-], shape (n_modes,). Source: docs/PAPERS.md §5
     (EMS switch paper eq. 19, Table 6)."""
     return g.modal_damping / (2 * jnp.sqrt(g.modal_stiffness * g.modal_mass))
 
@@ -273,7 +273,7 @@ def mode_shapes(g: ModalGirders, x, direction: str) -> jax.Array:
     Column j is ``sin(n_j π (x − a_j)/ℓ_j)`` for ``a_j < x < a_j + ℓ_j`` and exactly 0 at and
     beyond the supports, or everywhere if mode j has the other direction. ``x`` [m] is the
     position along the switch from its entry; differentiable in x (and in the segment
-    lengths) inside the segments. Source: PAPERS.md §5 (simply supported beam shapes, EMS
+    lengths) inside the segments. Source: docs/PAPERS.md §5 (simply supported beam shapes, EMS
     switch paper eqs. 17–18).
     """
     check_choice("direction", direction, DIRECTIONS)
@@ -293,7 +293,7 @@ def mode_shapes(g: ModalGirders, x, direction: str) -> jax.Array:
 def modal_forces(g: ModalGirders, x, forces, direction: str) -> jax.Array:
     r"""Generalized (modal) forces ``Q = Ψ(x)ᵀ F`` [N], shape (n_modes,), of point loads
     ``forces`` [N] acting in ``direction`` at the positions ``x`` [m] (same shape as ``forces``;
-    all of its axes are summed). Source: PAPERS.md §5 (EMS switch paper eq. 19)."""
+    all of its axes are summed). Source: docs/PAPERS.md §5 (EMS switch paper eq. 19)."""
     x = as_float(x)
     forces = as_float(forces)
     if forces.shape != x.shape:
@@ -308,7 +308,7 @@ def modal_forces(g: ModalGirders, x, forces, direction: str) -> jax.Array:
 def modal_vector_field(g: ModalGirders, q, qdot, generalized_force) -> jax.Array:
     r"""Modal accelerations ``q̈ = M̂⁻¹(Q − Ĉ q̇ − K̂ q)`` [m/s²] (eq. 19, diagonal), for modal
     displacements ``q`` [m], velocities ``qdot`` [m/s] and generalized forces
-    ``generalized_force`` [N], each of shape (..., n_modes). Source: PAPERS.md §5 (EMS switch
+    ``generalized_force`` [N], each of shape (..., n_modes). Source: docs/PAPERS.md §5 (EMS switch
     paper eq. 19)."""
     q, qdot, force = as_float(q), as_float(qdot), as_float(generalized_force)
     return (force - g.modal_damping * qdot - g.modal_stiffness * q) / g.modal_mass
@@ -317,7 +317,7 @@ def modal_vector_field(g: ModalGirders, q, qdot, generalized_force) -> jax.Array
 @functools.partial(jax.jit, static_argnames=("direction",))
 def deflection(g: ModalGirders, q, x, direction: str) -> jax.Array:
     r"""Girder deflection ``Ψ(x) q`` [m] in ``direction`` at positions ``x`` [m] (shape of x)
-    for modal coordinates ``q`` [m], shape (n_modes,). Source: PAPERS.md §5 (EMS switch paper
+    for modal coordinates ``q`` [m], shape (n_modes,). Source: docs/PAPERS.md §5 (EMS switch paper
     eq. 18)."""
     return mode_shapes(g, x, direction) @ as_float(q)
 
@@ -336,15 +336,15 @@ def static_deflection(g: ModalGirders, x_load, forces, x_eval, direction: str) -
 
 
 # --------------------------------------------------------------------------------------------
-# Rigid girders on spring–damper bearings (PAPERS.md §3)
+# Rigid girders on spring–damper bearings (docs/PAPERS.md §3)
 # --------------------------------------------------------------------------------------------
 
-# The load that compresses the Transrapid girder's bearings by 40 µm (PAPERS.md §3, "fully
+# The load that compresses the Transrapid girder's bearings by 40 µm (docs/PAPERS.md §3, "fully
 # loaded by the vehicle"): the middle section (60 t on eight magnet lengths, assumed, see
 # models.transrapid_vertical) fully covering a 9.3 m girder = three 7.5 t magnet loads [N].
 TRANSRAPID_FULL_LOAD = 3 * 7500.0 * STANDARD_GRAVITY
-TRANSRAPID_COMPRESSION = 40e-6  # [m], PAPERS.md §3
-# pitch/heave frequency ratio of PAPERS.md §3 (100 Hz / 63 Hz) fixes the bearing offset a:
+TRANSRAPID_COMPRESSION = 40e-6  # [m], docs/PAPERS.md §3
+# pitch/heave frequency ratio of docs/PAPERS.md §3 (100 Hz / 63 Hz) fixes the bearing offset a:
 # f_β/f_z = a/r_g with r_g = √(I/m) = ℓ/√12 for a uniform girder: a = 4.25 m (4.248 m exactly).
 TRANSRAPID_BEARING_OFFSET = 4.25
 
@@ -353,7 +353,7 @@ def bearing_stiffness_from_compression(load, compression) -> jax.Array:
     r"""Stiffness per girder end [N/m] of two equal end bearings that compress by
     ``compression`` [m] under a centred ``load`` [N] on the girder: k = load / (2·compression).
 
-    Source: PAPERS.md §3 (paper §2.2.2: the elastomer plates compress about 40 µm under the
+    Source: docs/PAPERS.md §3 (paper §2.2.2: the elastomer plates compress about 40 µm under the
     full vehicle load)."""
     check_positive("load", load, unit="N")
     check_positive("compression", compression, unit="m")
@@ -362,7 +362,7 @@ def bearing_stiffness_from_compression(load, compression) -> jax.Array:
 
 class RigidGirders(ParamModule):
     r"""Rigid girders (heave, pitch) on a spring–damper bearing at each end (module docstring,
-    "Rigid girders on bearings"). Source: PAPERS.md §3 (Hägele & Dignath 2008 §2.2.2).
+    "Rigid girders on bearings"). Source: docs/PAPERS.md §3 (Hägele & Dignath 2008 §2.2.2).
     Lengths [m], mass [kg], inertia [kg·m²], stiffness [N/m], damping [N·s/m].
 
     Concrete values are validated (``ValueError`` naming the field and the allowed range):
@@ -373,17 +373,17 @@ class RigidGirders(ParamModule):
     """
 
     length: jax.Array = eqx.field(converter=as_float)
-    """Girder length ℓ [m] (PAPERS.md §3: 9.3 m)."""
+    """Girder length ℓ [m] (docs/PAPERS.md §3: 9.3 m)."""
     mass: jax.Array = eqx.field(converter=as_float)
-    """Girder mass m [kg] (PAPERS.md §3: about 35 t)."""
+    """Girder mass m [kg] (docs/PAPERS.md §3: about 35 t)."""
     pitch_inertia: jax.Array = eqx.field(converter=as_float)
     """Pitch inertia I about the girder centre [kg·m²] (assumed: uniform girder, m ℓ²/12)."""
     bearing_offset: jax.Array = eqx.field(converter=as_float)
     """Distance a of each end bearing from the girder centre [m] (assumed: 4.25 m, chosen so
-    that the pitch/heave frequency ratio is 100/63, PAPERS.md §3)."""
+    that the pitch/heave frequency ratio is 100/63, docs/PAPERS.md §3)."""
     bearing_stiffness: jax.Array = eqx.field(converter=as_float)
     """Stiffness k of one girder end's bearing (its two plates combined) [N/m] (derived: 40 µm
-    compression under the full vehicle load, PAPERS.md §3)."""
+    compression under the full vehicle load, docs/PAPERS.md §3)."""
     bearing_damping: jax.Array = eqx.field(converter=as_float)
     """Viscous damping d of one end's bearing [N·s/m] (assumed: 5 % of critical in heave, an
     elastomer loss factor of 0.1)."""
@@ -392,7 +392,7 @@ class RigidGirders(ParamModule):
     gravity: jax.Array = eqx.field(converter=as_float, default=STANDARD_GRAVITY)
     """Gravitational acceleration g [m/s²] (standard)."""
     n_girders: int = eqx.field(static=True, default=3)
-    """Number of dynamic girders [-] (PAPERS.md §3: at least three)."""
+    """Number of dynamic girders [-] (docs/PAPERS.md §3: at least three)."""
 
     def __check_init__(self):
         for name, unit in (("length", "m"), ("mass", "kg"), ("pitch_inertia", "kg·m²"),
@@ -420,7 +420,8 @@ class RigidGirders(ParamModule):
         n_girders: int = 3,
         **overrides,
     ) -> RigidGirders:
-        r"""The Transrapid girders of PAPERS.md §3: ℓ = 9.3 m, m = 35 t, I = mℓ²/12, bearings at
+        r"""The Transrapid girders of docs/PAPERS.md §3: ℓ = 9.3 m, m = 35 t, I = mℓ²/12, bearings
+        at
         a = 4.25 m from the centre; the bearing stiffness per end from the compression
         ``compression`` [m] (40 µm) under ``full_load`` [N] (the assumed 60 t middle section
         covering the girder: 3 × 7.5 t × g = 220.7 kN): k = 2.759e9 N/m; the damping per end
@@ -458,7 +459,7 @@ class RigidGirders(ParamModule):
 def rigid_natural_frequencies_hz(g: RigidGirders) -> jax.Array:
     r"""Undamped heave and pitch eigenfrequencies of one rigid girder on its two bearings,
     ``(√(2k/m), √(2k a²/I)) / 2π`` [Hz], shape (2,). Source: closed form of the module
-    docstring's equations (PAPERS.md §3: about 63 and 100 Hz)."""
+    docstring's equations (docs/PAPERS.md §3: about 63 and 100 Hz)."""
     k = g.bearing_stiffness
     heave = jnp.sqrt(2.0 * k / g.mass)
     pitch = jnp.sqrt(2.0 * k * g.bearing_offset**2 / g.pitch_inertia)
@@ -472,7 +473,7 @@ def _levers(g: RigidGirders) -> jax.Array:
 def rigid_bearing_deflections(g: RigidGirders, z, beta) -> jax.Array:
     r"""Upward displacement w_b = z + β(x_b − x_c) [m] of each girder at its rear and front
     bearing, shape (n_girders, 2), for heave ``z`` [m] and pitch ``beta`` [rad] (n_girders,).
-    Source: rigid-body kinematics (module docstring, PAPERS.md §3)."""
+    Source: rigid-body kinematics (module docstring, docs/PAPERS.md §3)."""
     return as_float(z)[..., None] + as_float(beta)[..., None] * _levers(g)
 
 
@@ -480,7 +481,7 @@ def rigid_bearing_forces(g: RigidGirders, z, beta, zdot, betadot) -> jax.Array:
     r"""Compressive bearing forces on the foundations [N], shape (n_girders, 2) (rear, front):
     ``m g/2 − k w_b − d ẇ_b`` (the girder's dead weight included), for heave ``z`` [m], pitch
     ``beta`` [rad] and their rates ``zdot`` [m/s], ``betadot`` [rad/s] (each (n_girders,)).
-    Source: the spring–damper bearing of PAPERS.md §3 (paper §2.2.2)."""
+    Source: the spring–damper bearing of docs/PAPERS.md §3 (paper §2.2.2)."""
     w = rigid_bearing_deflections(g, z, beta)
     wd = rigid_bearing_deflections(g, zdot, betadot)
     return 0.5 * g.mass * g.gravity - g.bearing_stiffness * w - g.bearing_damping * wd
@@ -492,7 +493,7 @@ def rigid_accelerations(g: RigidGirders, z, beta, zdot, betadot, load, moment):
     [N·m] about the girder centre (positive for load ahead of the centre); all arguments
     (n_girders,), the state about the dead-weight equilibrium (heave ``z`` [m], pitch ``beta``
     [rad], rates [m/s], [rad/s]). Source: Newton–Euler for a rigid girder on two
-    spring–dampers (paper eq. 14 for the guideway; PAPERS.md §3)."""
+    spring–dampers (paper eq. 14 for the guideway; docs/PAPERS.md §3)."""
     w = rigid_bearing_deflections(g, z, beta)
     wd = rigid_bearing_deflections(g, zdot, betadot)
     spring = g.bearing_stiffness * w + g.bearing_damping * wd  # upward deviation force lost
@@ -505,7 +506,7 @@ def rigid_energy(g: RigidGirders, z, beta, zdot, betadot) -> jax.Array:
     r"""Mechanical energy of the girders about their dead-weight equilibrium [J], shape
     (n_girders,): ½mż² + ½Iβ̇² + ½k Σ_b w_b² (gravity and the bearings' preload cancel).
     Conserved by :func:`rigid_accelerations` without load and damping. Source: the module
-    docstring's equations (PAPERS.md §3)."""
+    docstring's equations (docs/PAPERS.md §3)."""
     w = rigid_bearing_deflections(g, z, beta)
     zdot, betadot = as_float(zdot), as_float(betadot)
     kinetic = 0.5 * g.mass * zdot**2 + 0.5 * g.pitch_inertia * betadot**2
@@ -518,7 +519,7 @@ def foundation_loads(g: RigidGirders, bearing_forces):
     compressive ``bearing_forces`` [N] (n_girders, 2) of :func:`rigid_bearing_forces`: the
     force is their sum, the torque their moment about the joint, ``e (F_rear,j − F_front,j−1)``
     with the lever e = ℓ/2 − a (positive when the girder ahead presses harder). Returns two
-    arrays of shape (n_girders − 1,). Source: PAPERS.md §3 (paper §2.2.3 and §4.4: forces
+    arrays of shape (n_girders − 1,). Source: docs/PAPERS.md §3 (paper §2.2.3 and §4.4: forces
     added up, torque with the lever arms)."""
     f = as_float(bearing_forces)
     behind, ahead = f[:-1, 1], f[1:, 0]

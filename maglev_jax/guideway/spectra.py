@@ -1,6 +1,6 @@
 r"""Guideway irregularity power spectral densities (PSDs) and their unit conventions.
 
-Conventions (RIDE.md "PSD conventions"; never mix them)
+Conventions (docs/RIDE.md "PSD conventions"; never mix them)
 -------------------------------------------------------
 * Spatial wavenumber ``Ω`` (``omega_s``) in rad/m; temporal angular frequency ``ω = Ω·V``
   (``omega``) in rad/s at vehicle speed ``V`` (``speed``) in m/s; frequency ``f = ω/2π`` in Hz
@@ -26,8 +26,8 @@ at run time instead (``equinox.error_if``: an error naming the argument by defau
 PSD. Frequency/wavenumber arguments are not checked. String/int selectors (``level``,
 ``direction``, ``convention``, ``track_class``) are static Python values.
 
-Sources: GA Urban Maglev ride-quality paper (PAPERS.md §1a: eqs. 2, 3/4, 7), Nagai 1990 eq. 7,
-RIDE.md (FRA classes in the Zhai form, German ORE B176 spectra).
+Sources: GA Urban Maglev ride-quality paper (docs/PAPERS.md §1a: eqs. 2, 3/4, 7), Nagai 1990 eq. 7,
+docs/RIDE.md (FRA classes in the Zhai form, German ORE B176 spectra).
 """
 
 from __future__ import annotations
@@ -65,18 +65,19 @@ __all__ = [
 
 _TWO_PI = 2.0 * np.pi
 
-#: FRA (Zhai form) scale factor k (dimensionless). RIDE.md.
+#: FRA (Zhai form) scale factor k (dimensionless). docs/RIDE.md.
 FRA_K = 0.25
-#: FRA (Zhai form) cut-off wavenumber Ω_c in rad/m. RIDE.md.
+#: FRA (Zhai form) cut-off wavenumber Ω_c in rad/m. docs/RIDE.md.
 FRA_OMEGA_C = 0.8245
-#: FRA vertical-profile roughness A_v for classes 1..6 in cm²·rad/m (×1e-4 for m²·rad/m). RIDE.md.
+#: FRA vertical-profile roughness A_v for classes 1..6 in cm²·rad/m (×1e-4 for m²·rad/m).
+#: docs/RIDE.md.
 FRA_A_V_CM2 = {1: 1.2107, 2: 1.0181, 3: 0.6816, 4: 0.5376, 5: 0.2095, 6: 0.0339}
 
-#: German high-speed (ORE B176) cut-off wavenumber Ω_c in rad/m. RIDE.md.
+#: German high-speed (ORE B176) cut-off wavenumber Ω_c in rad/m. docs/RIDE.md.
 GERMAN_OMEGA_C = 0.8246
-#: German high-speed (ORE B176) low-wavenumber corner Ω_r in rad/m. RIDE.md.
+#: German high-speed (ORE B176) low-wavenumber corner Ω_r in rad/m. docs/RIDE.md.
 GERMAN_OMEGA_R = 0.0206
-#: German high-speed (ORE B176) roughness A in m²·rad/m, keyed by (level, direction). RIDE.md.
+#: German high-speed (ORE B176) roughness A in m²·rad/m, keyed by (level, direction). docs/RIDE.md.
 GERMAN_A = {
     ("low", "vertical"): 4.032e-7,
     ("low", "alignment"): 2.119e-7,
@@ -120,7 +121,7 @@ def ga_phi_to_one_sided(phi: Any) -> jnp.ndarray:
         phi: PSD values in GA's φ convention (temporal [m²/(rad/s)]; spatial [m²/(rad/m)]).
 
     Returns:
-        One-sided PSD values in the same units. Source: PAPERS.md §1a, RIDE.md.
+        One-sided PSD values in the same units. Source: docs/PAPERS.md §1a, docs/RIDE.md.
     """
     return _as_float(phi) / _TWO_PI
 
@@ -132,7 +133,8 @@ def one_sided_to_ga_phi(G: Any) -> jnp.ndarray:
         G: one-sided PSD values (temporal [m²/(rad/s)] or spatial [m²/(rad/m)]).
 
     Returns:
-        PSD values in GA's convention ``σ² = (1/2π)∫₀^∞ φ dω``. Source: PAPERS.md §1a, RIDE.md.
+        PSD values in GA's convention ``σ² = (1/2π)∫₀^∞ φ dω``. Source: docs/PAPERS.md §1a,
+        docs/RIDE.md.
     """
     return _as_float(G) * _TWO_PI
 
@@ -142,7 +144,7 @@ def spatial_per_cycle(G_Omega_values: Any) -> jnp.ndarray:
 
     Pass the values of ``G_Ω`` [m²/(rad/m)] evaluated at ``Ω = 2πn`` [rad/m]; the result is
     ``G_n`` at the spatial frequencies ``n`` [cycles/m], in [m²/(cycle/m)]. Variance is preserved:
-    ``∫G_n dn = ∫G_Ω dΩ``. Source: RIDE.md.
+    ``∫G_n dn = ∫G_Ω dΩ``. Source: docs/RIDE.md.
     """
     return _as_float(G_Omega_values) * _TWO_PI
 
@@ -151,7 +153,7 @@ def spatial_per_rad(G_n_values: Any) -> jnp.ndarray:
     r"""One-sided spatial PSD per cycle/m → per rad/m: ``G_Ω(Ω) = G_n(Ω/2π)/(2π)``.
 
     Inverse of :func:`spatial_per_cycle`: pass ``G_n`` [m²/(cycle/m)] at ``n`` [cycles/m]; the
-    result is ``G_Ω`` [m²/(rad/m)] at ``Ω = 2πn`` [rad/m]. Source: RIDE.md.
+    result is ``G_Ω`` [m²/(rad/m)] at ``Ω = 2πn`` [rad/m]. Source: docs/RIDE.md.
     """
     return _as_float(G_n_values) / _TWO_PI
 
@@ -160,7 +162,7 @@ def temporal_to_per_hz(G_omega_values: Any) -> jnp.ndarray:
     r"""One-sided temporal PSD per rad/s → per Hz: ``G_f(f) = 2π·G_ω(2πf)``.
 
     Pass ``G_ω`` [u²/(rad/s)] (u the signal's unit) evaluated at ``ω = 2πf`` [rad/s]; the result
-    is ``G_f`` [u²/Hz] at ``f`` [Hz]. Variance is preserved. Source: RIDE.md.
+    is ``G_f`` [u²/Hz] at ``f`` [Hz]. Variance is preserved. Source: docs/RIDE.md.
     """
     return _as_float(G_omega_values) * _TWO_PI
 
@@ -169,7 +171,7 @@ def per_hz_to_temporal(G_f_values: Any) -> jnp.ndarray:
     r"""One-sided temporal PSD per Hz → per rad/s: ``G_ω(ω) = G_f(ω/2π)/(2π)``.
 
     Inverse of :func:`temporal_to_per_hz`: pass ``G_f`` [u²/Hz] (u the signal's unit) at ``f``
-    [Hz]; the result is ``G_ω`` [u²/(rad/s)] at ``ω = 2πf`` [rad/s]. Source: RIDE.md.
+    [Hz]; the result is ``G_ω`` [u²/(rad/s)] at ``ω = 2πf`` [rad/s]. Source: docs/RIDE.md.
     """
     return _as_float(G_f_values) / _TWO_PI
 
@@ -186,7 +188,8 @@ def temporal(spatial_psd: Callable[[jnp.ndarray], Any], omega: Any, speed: Any) 
 
     Returns:
         ``G_ω`` [m²/(rad/s)] (one-sided per rad/s). Variance is preserved:
-        ``∫_{Va}^{Vb} G_ω dω = ∫_a^b G_Ω dΩ``. Source: RIDE.md ("temporal G_ω(ω) = G_Ω(ω/V)/V").
+        ``∫_{Va}^{Vb} G_ω dω = ∫_a^b G_Ω dΩ``. Source: docs/RIDE.md ("temporal G_ω(ω) =
+        G_Ω(ω/V)/V").
     """
     if not callable(spatial_psd):
         raise TypeError(f"spatial_psd must be a callable Ω ↦ G_Ω; got {type(spatial_psd)!r}")
@@ -212,7 +215,7 @@ def power_law(omega_s: Any, A: Any) -> jnp.ndarray:
 
     Returns:
         ``A/Ω²`` [m²/(rad/m)], in whatever convention ``A`` was stated. This function does no
-        convention conversion: GA's ``A = 2σ²/L`` (PAPERS.md §1a, eq. 4) is stated in GA's φ
+        convention conversion: GA's ``A = 2σ²/L`` (docs/PAPERS.md §1a, eq. 4) is stated in GA's φ
         convention (it is the small-ΩL limit of eq. 2 in that convention), so the one-sided GA
         power law is ``ga_phi_to_one_sided(power_law(Ω, 2σ²/L)) = σ²/(π L Ω²)``. Nagai's
         ``A = 1.5e-6 m`` is used as printed (its convention is not stated in the paper).
@@ -227,7 +230,7 @@ def fra(omega_s: Any, track_class: int) -> jnp.ndarray:
 
     ``S_v(Ω) = k·A_v·Ω_c² / (Ω²·(Ω² + Ω_c²))``, ``k = 0.25``, ``Ω_c = 0.8245 rad/m``,
     ``A_v = 1.2107, 1.0181, 0.6816, 0.5376, 0.2095, 0.0339 cm²·rad/m`` for classes 1…6,
-    converted to m²·rad/m by ×1e-4 (RIDE.md, "FRA classes 1–6, vertical profile").
+    converted to m²·rad/m by ×1e-4 (docs/RIDE.md, "FRA classes 1–6, vertical profile").
 
     Validity band (not enforced; the formula is evaluated everywhere): wavelengths
     1.524–304.8 m (5–1000 ft), i.e. ``2π/304.8 ≈ 0.0206 ≤ Ω ≤ 2π/1.524 ≈ 4.123 rad/m``.
@@ -258,7 +261,8 @@ def german(omega_s: Any, level: str = "low", direction: str = "vertical") -> jnp
     ``S(Ω) = A·Ω_c² / ((Ω² + Ω_r²)(Ω² + Ω_c²))`` with ``Ω_c = 0.8246 rad/m``,
     ``Ω_r = 0.0206 rad/m`` and ``A`` (m²·rad/m): low disturbance ``A_v = 4.032e-7``,
     ``A_a = 2.119e-7``; high disturbance ``A_v = 1.080e-6``, ``A_a = 6.125e-7``
-    (RIDE.md, "German high-speed (ORE B176)"). The cross-level form (with ``Ω_s = 0.4380 rad/m``
+    (docs/RIDE.md, "German high-speed (ORE B176)"). The cross-level form (with ``Ω_s = 0.4380
+    rad/m``
     and ``b = 0.75 m``) is not implemented. Finite at Ω = 0 (``S(0) = A/Ω_r²``) with finite
     gradient; the total variance is ``A·Ω_c²·(π/2)(1/Ω_r − 1/Ω_c)/(Ω_c² − Ω_r²)``.
 
@@ -304,7 +308,7 @@ def random_walk_modules_spatial(omega_s: Any, sigma: Any, module_length: Any) ->
 
     Returns:
         ``G_Ω`` [m²/(rad/m)], one-sided (σ² = ∫₀^∞ G_Ω dΩ). Source: GA Urban Maglev eq. 2,
-        PAPERS.md §1a; derivation above.
+        docs/PAPERS.md §1a; derivation above.
     """
     check_positive("sigma", sigma, unit="m")
     check_positive("module_length", module_length, unit="m")
@@ -371,7 +375,7 @@ def pad_averaging(omega: Any, speed: Any, pad_length: Any) -> jnp.ndarray:
         pad_length: pad (magnet set) length L_p [m] (> 0), e.g. 3.6 m.
 
     Returns:
-        The dimensionless factor P(ω) [-]. Source: GA Urban Maglev eq. 7, PAPERS.md §1a.
+        The dimensionless factor P(ω) [-]. Source: GA Urban Maglev eq. 7, docs/PAPERS.md §1a.
     """
     check_positive("speed", speed, unit="m/s")
     check_positive("pad_length", pad_length, unit="m")
@@ -399,7 +403,7 @@ def variance(psd: Callable[[jnp.ndarray], Any] | Any, grid: Any) -> jnp.ndarray:
 
     Returns:
         σ² over the band ([m²] for an elevation PSD), shape of ``psd`` without its last axis.
-        Source: RIDE.md (one-sided convention σ² = ∫₀^∞ G dΩ restricted to the band).
+        Source: docs/RIDE.md (one-sided convention σ² = ∫₀^∞ G dΩ restricted to the band).
     """
     grid = _as_float(grid)
     if grid.ndim != 1 or grid.shape[0] < 2:

@@ -214,7 +214,7 @@ def freqresp_with_rate(sys: StateSpace, omega, value: str, rate: str, **kwargs) 
 
     Returns ``(..., n_out, 1, n_omega)`` (the input named ``value``), so it composes with
     ``ride.response_psd``; entries in [output unit / value unit], ``omega`` in [rad/s]. Keyword
-    arguments go to :func:`freqresp`. Source: README design notes ("Guideway rate as an input").
+    arguments go to :func:`freqresp`. Source: docs/design-notes.md ("Guideway rate as an input").
     """
     H = freqresp(sys.select(inputs=(value, rate)), omega, **kwargs)
     omega = jnp.asarray(omega)

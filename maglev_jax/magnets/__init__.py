@@ -1,4 +1,4 @@
-r"""Magnet force laws, one module per magnet technology (ARCHITECTURE.md).
+r"""Magnet force laws, one module per magnet technology (docs/ARCHITECTURE.md).
 
 - :mod:`~maglev_jax.magnets.halbach`: GA Urban Maglev dual-Halbach EDS lift and drag, LSM guidance
   and lift curve fits.

@@ -1,6 +1,6 @@
 r"""The nonlinear EMS (attractive, U-core) electromagnet of the Korean urban maglev: force,
 inductance, coil voltage equation, linearisation and the vertical/lateral force split
-(EMS switch paper eqs. 3–11, Table 4; PAPERS.md §5).
+(EMS switch paper eqs. 3–11, Table 4; docs/PAPERS.md §5).
 
 Force, flux and voltage (eqs. 3–7)
 ----------------------------------
@@ -43,7 +43,7 @@ So the attraction *rises* with current and *falls* with gap:
 The paper prints eq. 8 as F = F0 + (−K_i Δi + K_z Δz): the bracket has both signs flipped. It is
 the first-order change of the force on the magnet counted positive *along increasing gap*
 (downwards, away from the rail) — the negative of the change of the attraction — added to F0
-counted as an attraction. PAPERS.md's note "(gap growth lowers the force)" is the physics
+counted as an attraction. docs/PAPERS.md's note "(gap growth lowers the force)" is the physics
 above; we implement the physics and keep K_i, K_z positive as printed. (The paper's L0 is
 printed with 1/z0²; dimensionally and by eq. 6 it is 1/z0, as here.)
 
@@ -153,7 +153,7 @@ SPLIT_READINGS = ("coenergy", "printed")
 
 
 class EMSMagnetParams(ParamModule):
-    r"""Constants of one EMS electromagnet (EMS switch paper Table 4; PAPERS.md §5), SI units.
+    r"""Constants of one EMS electromagnet (EMS switch paper Table 4; docs/PAPERS.md §5), SI units.
 
     Every field is a float array (differentiable) except ``split_reading`` (static). Concrete
     values are validated (``ValueError`` naming the field): μ0, N, A, i0, z0, w_m > 0 and
@@ -281,7 +281,7 @@ def linearization(p: EMSMagnetParams, i0=None, z0=None) -> dict[str, jax.Array]:
 def nominal_current(p: EMSMagnetParams, load, z0=None) -> jax.Array:
     r"""The current [A] whose attraction carries ``load`` [N] (≥ 0) at gap ``z0`` [m]
     (default the params' z0): i = z0 √(load / (μ0N²A/4)), eq. 3 solved for i (EMS switch
-    paper; PAPERS.md §5)."""
+    paper; docs/PAPERS.md §5)."""
     z0 = p.z0 if z0 is None else z0
     check_positive("load", load, allow_zero=True, unit="N")
     _check_gap("z0", z0)

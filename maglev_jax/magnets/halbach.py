@@ -1,5 +1,5 @@
 r"""Dual-Halbach EDS lift and drag, and the LSM guidance/lift fits, of the GA Urban Maglev
-(GA Urban Maglev eqs. 9–12; PAPERS.md §1b).
+(GA Urban Maglev eqs. 9–12; docs/PAPERS.md §1b).
 
 Geometry (GA Fig. 3)
 --------------------
@@ -20,7 +20,7 @@ the track thickness about it, giving the (e^{2k d_tr} − 1)² factor), so its "
 face-to-mid-plane, = our gap + d_tr. We name the air clearance ``gap`` because that is the
 quantity whose nominal value is 25 mm; the force law in y' is the paper's, unchanged.
 
-Force law (reading of GA eqs. 9–10, PAPERS.md §1b)
+Force law (reading of GA eqs. 9–10, docs/PAPERS.md §1b)
 ---------------------------------------------------
 With k = 2π/λ, τ = L/R and the transition speed v_t = λ/(2πτ) = R/(kL),
 
@@ -39,7 +39,7 @@ The speed factors are the paper's 1/(1 + (v_t/v)²) and (v_t/v)/(1 + (v_t/v)²) 
 that they are rational functions with denominators ≥ v_t² > 0: smooth and NaN-free at v = 0 in
 values and in derivatives of every order (lift(v = 0) = 0 exactly, no lift at rest).
 
-*Drag thickness factor.* The paper (and PAPERS.md) prints (e^{−2k d_tr} − 1)² in the drag where
+*Drag thickness factor.* The paper (and docs/PAPERS.md) prints (e^{−2k d_tr} − 1)² in the drag where
 the lift has (e^{2k d_tr} − 1)². A single circuit model (L dI/dt + R I = −dΦ/dt with the flux
 Φ = Φ0(y') cos kvt linked by a track loop) gives ⟨F_y⟩ = ½ Φ0 ∂Φ0/∂y' / L · 1/(1 + (v_t/v)²)
 and F_drag = ⟨I²R⟩/v = ½ k Φ0²/L · (v_t/v)/(1 + (v_t/v)²): both with the *same*
@@ -146,7 +146,7 @@ DRAG_READINGS = ("circuit", "printed")
 
 
 class HalbachParams(ParamModule):
-    r"""Constants of the dual-Halbach EDS force law (GA eqs. 9–10, PAPERS.md §1b), SI units.
+    r"""Constants of the dual-Halbach EDS force law (GA eqs. 9–10, docs/PAPERS.md §1b), SI units.
 
     Every field is a float array (differentiable) except ``drag_reading`` (static). Concrete
     values are validated (``ValueError`` naming the field): lengths, L, R, B01 > 0; B02 ≥ 0;
@@ -195,7 +195,7 @@ class HalbachParams(ParamModule):
 
     @classmethod
     def ga_urban_maglev(cls, **overrides) -> HalbachParams:
-        """The GA Urban Maglev constants (GA eqs. 9–10 "where" list; PAPERS.md §1b); keyword
+        """The GA Urban Maglev constants (GA eqs. 9–10 "where" list; docs/PAPERS.md §1b); keyword
         overrides replace fields (e.g. ``R=2.0e-5`` for the printed v_t = 5.305 m/s,
         ``A_fp=4 * 2.19`` for the per-magnet-set reading, ``drag_reading="printed"``)."""
         values = dict(
@@ -317,7 +317,7 @@ def drag(params: HalbachParams, gap, v) -> jax.Array:
 
 def equilibrium_gap(params: HalbachParams, v, load) -> jax.Array:
     r"""Gap [m] at which the Halbach lift carries ``load`` [N] at speed ``v`` [m/s]:
-    lift(gap, v) = load, in closed form (our reading of GA eqs. 9–10, PAPERS.md §1b, solved
+    lift(gap, v) = load, in closed form (our reading of GA eqs. 9–10, docs/PAPERS.md §1b, solved
     for the gap).
 
     With u = e^{2ky'} and C = P (e^{2kd_tr} − 1)² e^{−2kd_tr} v²/(v² + v_t²), the lift is

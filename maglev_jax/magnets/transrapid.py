@@ -1,13 +1,13 @@
 r"""Force and torque of one Transrapid levitation magnet against its longitudinal position: the
 12 poles against the stator slots and the run-on/run-off ramps at girder joints, as smooth
 precomputed tables with a differentiable lookup (Hägele & Dignath 2008, §2.2.4, eq. 3, §4.3,
-Fig. 8; PAPERS.md §3).
+Fig. 8; docs/PAPERS.md §3).
 
 The paper's model (eq. 3 and §4.3): a magnet's controlled force is a nominal force from a
 spring–damper law times a *factor* that depends only on the magnet's longitudinal position,
 precomputed offline from the geometry of poles and slots; its run-on/run-off onto a girder makes
 the force on the girder rise and fall continuously. The paper's Fig. 3 geometry (measures in mm)
-and the exact force-variation profile are not given (PAPERS.md §3: "choose and document"); the
+and the exact force-variation profile are not given (docs/PAPERS.md §3: "choose and document"); the
 construction below is ours.
 
 Line load of one magnet (per unit nominal force)
@@ -101,7 +101,7 @@ class MagnetGeometry(ParamModule):
     r"""Geometry of one levitation magnet and the stator slots (module docstring for the
     construction). Lengths [m], ``slot_modulation`` [-]; pole and slot counts are static.
 
-    Source: PAPERS.md §3 (12 poles, 10 main + 2 end; 36 slots per magnet length; magnet about
+    Source: docs/PAPERS.md §3 (12 poles, 10 main + 2 end; 36 slots per magnet length; magnet about
     3.1 m, pole pitch about 0.258 m); face widths, edge width, slot modulation and slot origin
     assumed (the paper's Fig. 3 measures are not given), see the fields.
 
@@ -113,7 +113,7 @@ class MagnetGeometry(ParamModule):
     """
 
     length: jax.Array = eqx.field(converter=as_float)
-    """Magnet length L [m] (PAPERS.md §3: about 3.1 m; 3.1 m makes a 9.3 m girder three magnet
+    """Magnet length L [m] (docs/PAPERS.md §3: about 3.1 m; 3.1 m makes a 9.3 m girder three magnet
     lengths). Also the magnet spacing along the train (magnets end to end)."""
     main_pole_width: jax.Array = eqx.field(converter=as_float)
     """Main pole face width (full width at half force density) [m] (assumed: 165 mm, a little
@@ -129,9 +129,9 @@ class MagnetGeometry(ParamModule):
     """Guideway position of a stator tooth centre x_s [m] (assumed: 0, the first girder's
     start)."""
     n_poles: int = eqx.field(static=True, default=12)
-    """Number of poles (10 main + 2 end) [-] (PAPERS.md §3)."""
+    """Number of poles (10 main + 2 end) [-] (docs/PAPERS.md §3)."""
     n_slots: int = eqx.field(static=True, default=36)
-    """Stator slots per magnet length [-] (PAPERS.md §3)."""
+    """Stator slots per magnet length [-] (docs/PAPERS.md §3)."""
 
     def __check_init__(self):
         for name in ("length", "main_pole_width", "end_pole_width", "edge_width"):
@@ -158,7 +158,7 @@ class MagnetGeometry(ParamModule):
 
     @classmethod
     def transrapid(cls, **overrides) -> MagnetGeometry:
-        """The Transrapid levitation magnet of PAPERS.md §3 with our assumed face geometry
+        """The Transrapid levitation magnet of docs/PAPERS.md §3 with our assumed face geometry
         (3.1 m, 12 poles on 258.3 mm, 36 slots on 86.1 mm; faces 165/85 mm, 25 mm edges,
         ε = 0.1). Lengths [m]. Keyword overrides replace fields."""
         values = dict(
@@ -223,7 +223,7 @@ def line_load(geom: MagnetGeometry, xi, x_magnet=None):
     centre on the guideway) the slot modulation ``1 + ε cos k_s(x_m + ξ − x_s)`` is included,
     without it q₀ is returned. numpy in, numpy out (a reference for tests and plots; the model
     uses the tables). Source: the construction of the module docstring (assumed profile;
-    PAPERS.md §3)."""
+    docs/PAPERS.md §3)."""
     xi = np.asarray(xi, dtype=float)
     q = _density(geom, xi) / _norm(geom)
     if x_magnet is not None:
@@ -239,7 +239,7 @@ class ForceTables(eqx.Module):
     ``s_j = s0 + j·ds`` [m] with their Hermite tangents, and the slot constants.
 
     Columns of ``values`` (n, 6): Q₀, P_c, P_s [-] and R₀, R_c, R_s [m]. Build with
-    :func:`build_tables`. Source: the construction of the module docstring (PAPERS.md §3).
+    :func:`build_tables`. Source: the construction of the module docstring (docs/PAPERS.md §3).
 
     Fields:
     """
@@ -274,7 +274,7 @@ def build_tables(
     ``table_dx`` [m] over [−L/2 − margin, L/2 + margin] (margin = 2 edge widths), by cumulative
     trapezoidal quadrature on a ``refine``-times finer grid. ``geom`` defaults to
     :meth:`MagnetGeometry.transrapid`. Runs in numpy (the tables are data, not traced).
-    Source: PAPERS.md §3 (the paper precomputes its factors offline, §4.3)."""
+    Source: docs/PAPERS.md §3 (the paper precomputes its factors offline, §4.3)."""
     geom = MagnetGeometry.transrapid() if geom is None else geom
     if not is_concrete(geom):
         raise TypeError("build_tables needs a concrete MagnetGeometry (it runs in numpy)")
@@ -331,7 +331,7 @@ def _lookup(tables: ForceTables, s):
 def total_factor(tables: ForceTables, x_magnet) -> jax.Array:
     r"""Force factor T(x_m) = 1 + ε[cos ψ·C − sin ψ·S] [-] of the whole magnet with its centre at
     ``x_magnet`` [m] on the slotted guideway (the slot-period ripple; module docstring).
-    Source: the construction of the module docstring (PAPERS.md §3, paper eq. 3)."""
+    Source: the construction of the module docstring (docs/PAPERS.md §3, paper eq. 3)."""
     x = as_float(x_magnet)
     psi = _slot_phase(tables, x)
     eps = tables.slot_modulation
@@ -344,7 +344,7 @@ def joint_share(tables: ForceTables, x_magnet, x_joint):
     magnet centre at ``x_magnet`` [m] (broadcast together): returns ``(A, B)`` — the force factor
     A [-] (0 with the magnet wholly behind the cut, T(x_m) wholly ahead) and the first moment
     B [m] of that part about the magnet centre. C¹ and differentiable in both positions
-    (module docstring, "The tables"). Source: PAPERS.md §3 (paper §4.3, Fig. 8)."""
+    (module docstring, "The tables"). Source: docs/PAPERS.md §3 (paper §4.3, Fig. 8)."""
     x_m = as_float(x_magnet)
     x_j = as_float(x_joint)
     x_m, x_j = jnp.broadcast_arrays(x_m, x_j)
@@ -362,7 +362,7 @@ def part_share(tables: ForceTables, x_magnet, x_start, x_end):
     r"""Force factor φ [-] and moment arm μ [m] (first moment about the magnet centre, per unit
     nominal force) of the part of a magnet's force on the guideway part [``x_start``,
     ``x_end``] [m], for the magnet centre at ``x_magnet`` [m]: the difference of
-    :func:`joint_share` at the two cuts. Source: PAPERS.md §3 (paper §4.3)."""
+    :func:`joint_share` at the two cuts. Source: docs/PAPERS.md §3 (paper §4.3)."""
     a0, b0 = joint_share(tables, x_magnet, x_start)
     a1, b1 = joint_share(tables, x_magnet, x_end)
     return a0 - a1, b0 - b1
@@ -374,7 +374,7 @@ def girder_factors(tables: ForceTables, x_magnet, x_start, girder_length):
     ``x_start + girder_length``] [m]: returns ``(force_factor, torque_factor)`` [-], the force on
     the girder per unit nominal magnet force and its moment about the girder centre per unit
     nominal force and half girder length (so ±1 for a point load at either end). ``x_magnet``
-    [m] is the magnet centre. Source: PAPERS.md §3 (paper Fig. 8, §4.3)."""
+    [m] is the magnet centre. Source: docs/PAPERS.md §3 (paper Fig. 8, §4.3)."""
     x_m = as_float(x_magnet)
     half = 0.5 * as_float(girder_length)
     phi, mu = part_share(tables, x_m, x_start, as_float(x_start) + 2 * half)

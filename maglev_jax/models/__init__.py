@@ -1,4 +1,4 @@
-"""Vehicle/guideway models, one module per model (ARCHITECTURE.md), all on one contract
+"""Vehicle/guideway models, one module per model (docs/ARCHITECTURE.md), all on one contract
 (docs/contract.md): ``Params`` with presets, ``KIND``, and either ``state_space(params)`` or
 ``vector_field``/``outputs`` on ``Args(params, drive, excitation)`` with ``initial_state`` and
 ``run``."""

@@ -1,5 +1,5 @@
 r"""Two-dof repulsive maglev suspension with an LQR-controlled pneumatic actuator (Nagai, Moran &
-Tanaka 1990, eqs. 1–7, Tables 1–2; PAPERS.md §2).
+Tanaka 1990, eqs. 1–7, Tables 1–2; docs/PAPERS.md §2).
 
 A truck of mass m1 rides on the linearised magnetic primary k1 (damping c1, 0 by default) over the
 guideway elevation x0; the car body m2 rides on the passive secondary k2, c2 in parallel with a
@@ -13,7 +13,8 @@ with A0·P (reaction −A0·P on the truck). Displacements upward from static eq
                      + k_2 Δx_2 + c_2 (\dot x_2 - \dot x_1) - A_0 P\\
     C_s \dot P &= (u - P)/R_p - A_0 (\dot x_2 - \dot x_1)
 
-(the last is PAPERS.md's reading of eq. 3: valve command u [Pa] through the valve resistance Rp,
+(the last is docs/PAPERS.md's reading of eq. 3: valve command u [Pa] through the valve resistance
+Rp,
 chamber capacity Cs, volume change by the piston). Its cut-off is 1/(2π Rp Cs).
 
 State layout (eq. 4) ``STATES`` = (Δx1 = x1 − x0, Δx2 = x2 − x1, ẋ1, ẋ2, P)
@@ -76,7 +77,7 @@ OUTPUTS = (
 
 class Params(ParamModule):
     r"""Parameters of the active two-dof suspension (Nagai, Moran & Tanaka 1990, Tables 1–2;
-    PAPERS.md §2). Every field is a float array.
+    docs/PAPERS.md §2). Every field is a float array.
 
     Concrete values are validated (m1, m2, k1, k2, A0, Cs, Rp > 0; c1, c2 ≥ 0; all finite:
     ``ValueError`` naming the field); traced values (inside ``jit``/``grad``/``vmap``) are not.
@@ -146,7 +147,7 @@ def natural_frequencies_hz(params: Params) -> tuple[jax.Array, jax.Array]:
 
 
 def actuator_cutoff_hz(params: Params) -> jax.Array:
-    """Actuator cut-off frequency 1/(2π Rp Cs) [Hz] of PAPERS.md §2's reading of Nagai eq. 3
+    """Actuator cut-off frequency 1/(2π Rp Cs) [Hz] of docs/PAPERS.md §2's reading of Nagai eq. 3
     (0.74 Hz lab, 2.54 Hz MLU001, as Tables 1–2)."""
     return 1.0 / (2 * jnp.pi * params.Rp * params.Cs)
 
@@ -200,7 +201,7 @@ def _matrices(p: Params):
 
 
 def state_space(params: Params) -> lti.StateSpace:
-    """The open-loop model of Nagai 1990 eqs. 1–4 (PAPERS.md §2; module docstring): inputs
+    """The open-loop model of Nagai 1990 eqs. 1–4 (docs/PAPERS.md §2; module docstring): inputs
     ("u", "guideway_velocity") = (valve command [Pa], ẋ0 [m/s]), states ``STATES``
     [m, m, m/s, m/s, Pa], outputs ``OUTPUTS`` (units in the module docstring)."""
     A, B, C, D = _matrices(params)
@@ -305,7 +306,7 @@ def guideway_step(sys: lti.StateSpace, duration=4.0, dt=1e-3, height=1.0) -> dic
     Returns ``{"t": (n,), "truck": x1, "carbody": x2, <every output of sys>}`` with the absolute
     displacements x1 = Δx1 + h and x2 = Δx2 + Δx1 + h [m] (both settle at h), n = duration/dt;
     ``duration``, ``dt`` [s], ``height`` h [m]. Source: the guideway step responses of Nagai 1990
-    (PAPERS.md §2: car-body overshoot 85 % passive).
+    (docs/PAPERS.md §2: car-body overshoot 85 % passive).
     """
     check_positive("duration", duration, unit="s")
     check_positive("dt", dt, unit="s")

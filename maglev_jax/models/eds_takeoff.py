@@ -1,5 +1,5 @@
 r"""GA Urban Maglev take-off in surge and heave: Halbach EDS lift and drag, LSM lift and thrust,
-landing wheels (GA §5.2–5.4, eqs. 13–21; PAPERS.md §1c).
+landing wheels (GA §5.2–5.4, eqs. 13–21; docs/PAPERS.md §1c).
 
 The vehicle (mass M, rigid) moves along the track (x, v = ẋ) and vertically (z, ż, upward). Its
 Halbach arrays wrap the ladder track; the air clearance of :mod:`maglev_jax.magnets.halbach` is
@@ -15,7 +15,7 @@ Forces on the vehicle:
     M \ddot z &= F_\mathrm{lift}(\mathrm{gap}, v) + F_\mathrm{LSM} - M g + F_w(z, \dot z)
 
 - Halbach lift and drag: :func:`maglev_jax.magnets.halbach.lift` / ``drag`` (whole-vehicle
-  footprint, PAPERS.md §1b).
+  footprint, docs/PAPERS.md §1b).
 - LSM lift: the attraction of the LSM's iron teeth carries ``lsm_share`` (40 %) of the weight at
   zero lateral offset, F_LSM = lsm_share·M·g (the curve fit ``halbach.lsm_lift`` is its change
   with lateral offset, zero here: the surge–heave model has no lateral motion).
@@ -75,7 +75,7 @@ OUTPUTS = ("x", "z", "vx", "ax", "vz", "thrust", "drag", "lift", "lsm_lift", "wh
 
 
 class Params(ParamModule):
-    """Surge–heave take-off model of the GA Urban Maglev (GA §5.2–5.4, eqs. 13–21; PAPERS.md
+    """Surge–heave take-off model of the GA Urban Maglev (GA §5.2–5.4, eqs. 13–21; docs/PAPERS.md
     §1c; module docstring). Float fields are validated when concrete (``ValueError`` naming the
     field)."""
 
@@ -146,7 +146,7 @@ def vector_field(t, y, args):
     """dy/dt for y = (x [m], vx [m/s], z [m], vz [m/s]) at time t [s], ``args =
     drives.Args(params, drive, None)`` (a 3-tuple is converted; else ``TypeError``): the surge
     and heave equations of the module docstring (Halbach lift/drag of GA eqs. 9–10, LSM thrust
-    of GA eq. 21 on the drive's command, PAPERS.md §1b–1c; wheel contact assumed)."""
+    of GA eq. 21 on the drive's command, docs/PAPERS.md §1b–1c; wheel contact assumed)."""
     p, drive, _ = _args(args)
     f = _forces(t, y, p, drive)
     ax = (f["thrust"] - f["drag"]) / p.mass
@@ -156,7 +156,7 @@ def vector_field(t, y, args):
 
 def outputs(t, y, args) -> dict:
     """x, z [m], vx, vz [m/s], ax [m/s²], drag, lift (Halbach), lsm_lift, thrust, wheel [N],
-    gap [m] (``OUTPUTS``): the forces of :func:`vector_field` (GA eqs. 9–10, 21; PAPERS.md
+    gap [m] (``OUTPUTS``): the forces of :func:`vector_field` (GA eqs. 9–10, 21; docs/PAPERS.md
     §1b–1c); ``args`` as there."""
     p, drive, _ = _args(args)
     f = _forces(t, y, p, drive)
@@ -198,7 +198,7 @@ def initial_state(params: Params, drive, excitation=None, *, drop=1e-3) -> jax.A
 def levitated_gap(p: Params, v) -> jax.Array:
     """Upper air clearance of the levitated equilibrium at speed v [m]: Halbach lift carries
     (1 − lsm_share)·M·g (``halbach.equilibrium_gap``; GA eqs. 9–10 and the LSM's 40 % share,
-    PAPERS.md §1b). ``v`` in [m/s]."""
+    docs/PAPERS.md §1b). ``v`` in [m/s]."""
     return halbach.equilibrium_gap(p.magnets, v, (1.0 - p.lsm_share) * p.mass * p.gravity)
 
 
@@ -207,7 +207,7 @@ def run(params: Params, drive, excitation=None, *, t1=None, n_save=3001, drop=1e
     """Simulate the model along ``drive`` (``drives.TakeOff()``: the GA take-off from rest on
     the wheels, 1 m/s² to 9 m/s; a ``ConstantSpeed``: cruise) from :func:`initial_state`
     (``drop`` [m] as there) up to ``t1`` [s] (``None``: 15 s, the GA lift-off manoeuvre,
-    GA §5.3–5.4, Fig. 6; PAPERS.md §1c); ``n_save`` saved times (outputs in :func:`outputs`'
+    GA §5.3–5.4, Fig. 6; docs/PAPERS.md §1c); ``n_save`` saved times (outputs in :func:`outputs`'
     units); ``drive.jump_times`` (the command's kink at t_c = v_cruise/accel) go to
     ``jump_ts``. Integrated with diffrax; extra keyword arguments go to ``simulate`` (rtol,
     atol, throw, solver...)."""
@@ -232,7 +232,7 @@ def liftoff_time(p: Params, drive=None, excitation=None, *, t1=15.0, drop=1e-3,
     preset, falling about e-fold per further w), located by an event in ``simulate`` (NaN if
     it never lifts off before ``t1`` [s]). The solve starts once the drop has settled
     (t = 0.5 s, well before any lift). The paper's lift-off is at about 2.9 s (GA §5.4, Fig. 6;
-    PAPERS.md §1c)."""
+    docs/PAPERS.md §1c)."""
     drive = drives.TakeOff() if drive is None else drive
     settle = run(p, drive, excitation, t1=0.5, n_save=2, drop=drop, **kwargs)
     y_settled = settle.ys[-1]

@@ -1,4 +1,4 @@
-r"""Urban EMS vehicle over the elastic segmented switch (EMS switch paper; PAPERS.md §5): a
+r"""Urban EMS vehicle over the elastic segmented switch (EMS switch paper; docs/PAPERS.md §5): a
 reduced model of the paper's 240-dof multibody vehicle coupled to the switch's girder modes.
 
 Bodies and dofs (our reduction; the paper's bogie has 31 dofs)
@@ -109,8 +109,9 @@ N_BOGIES = 8
 
 
 class Params(ParamModule):
-    """Vehicle, magnets, controller and switch of the EMS switch paper (Tables 2, 4–6; PAPERS.md
-    §5); assumed values and the w_m calibration: module docstring and README design notes ("EMS
+    """Vehicle, magnets, controller and switch of the EMS switch paper (Tables 2, 4–6;
+    docs/PAPERS.md
+    §5); assumed values and the w_m calibration: module docstring and docs/design-notes.md ("EMS
     switch calibration")."""
 
     magnet: ems.EMSMagnetParams
@@ -186,7 +187,7 @@ class Params(ParamModule):
 
 class Shaker(ParamModule):
     """The swept sine F_a sin(2π(f0 t + ½ r t²)) applied vertically and laterally at each
-    segment centre of the switch (the paper's case 1, F_a = 1e4 N; PAPERS.md §5; amplitude 0
+    segment centre of the switch (the paper's case 1, F_a = 1e4 N; docs/PAPERS.md §5; amplitude 0
     disables it): the model's ``excitation``."""
 
     amplitude: jax.Array = eqx.field(converter=as_float, default=0.0)
@@ -214,7 +215,7 @@ def _args(args) -> drives.Args:
 def state_names(params: Params) -> dict:
     """The state's layout: ``{leaf: shape}`` of the state dict (module docstring; shapes in
     entries [-], the leaves' units there); the girder modes and the controller's order depend
-    on ``params``. Source: our reduction of the paper's model (PAPERS.md §5)."""
+    on ``params``. Source: our reduction of the paper's model (docs/PAPERS.md §5)."""
     nc = _controller(params).n_states
     nm = params.girders.n_modes
     return {"bogie": (N_BOGIES, 6), "cabin": (2, 8), "current": (N_BOGIES,),
@@ -235,7 +236,7 @@ def _controller(p: Params) -> lti.StateSpace:
 def static_loads(p: Params, drive: drives.ConstantSpeed):
     """Positions [m] and downward loads [N] of the 16 magnet points of the levitated vehicle at
     t = 0: each point (a left and a right magnet) carries half of ``Params.bogie_load``, so the
-    16 carry the whole vehicle (Table 2 masses; PAPERS.md §5)."""
+    16 carry the whole vehicle (Table 2 masses; docs/PAPERS.md §5)."""
     ib, xp = _points(p)
     s_pt = drive.start - VEHICLE_HALF_LENGTH + jnp.asarray(BOGIE_OFFSETS)[ib] + xp
     return s_pt, jnp.full(s_pt.shape, p.bogie_load / 2)
@@ -249,7 +250,7 @@ def initial_state(params: Params, drive, excitation=None, *, settled: bool = Tru
     vehicle starts (nearly) in equilibrium; rates and controller states zero. Returns the state
     dict of the module docstring: displacements [m], angles [rad], their rates [m/s], [rad/s],
     ``current`` [A] (:attr:`Params.nominal_current`), modal coordinates ``q`` [m] (unit modal
-    amplitude: mode shapes sin(nπx/ℓ), PAPERS.md §5, eqs. 17–21). ``drive`` as in
+    amplitude: mode shapes sin(nπx/ℓ), docs/PAPERS.md §5, eqs. 17–21). ``drive`` as in
     :func:`vector_field`; the shaker (``excitation``) is off at t = 0."""
     p = params
     _args((p, drive, excitation))
@@ -354,7 +355,7 @@ def vector_field(t, y, args):
     drives.Args(params, drive, shaker)`` (a 3-tuple is converted; else ``TypeError``; shaker
     ``None``: none); ``y`` the state dict of the module docstring ([m], [rad], [A], modal [m]
     and rates per second). Source: EMS switch paper eqs. 3–16 (magnets, controller) and
-    eqs. 17–21 (modal girders), PAPERS.md §5; the reduced bodies are ours."""
+    eqs. 17–21 (modal girders), docs/PAPERS.md §5; the reduced bodies are ours."""
     p, drive, shaker = _args(args)
     k, F_z, F_lat = _forces(t, y, p, drive)
     ib, xp = k["ib"], k["xp"]
@@ -400,7 +401,7 @@ def outputs(t, y, args) -> dict:
     ``lateral_offsets`` (8, 2) front and rear [m],
     ``current`` [A]; the switch's ``deflection_vertical`` / ``deflection_lateral`` at each
     segment centre [m] and the modal coordinates ``q`` [m]. Source: the paper's measured
-    quantities (PAPERS.md §5: vertical gap around 8 mm, lateral gap change, switch
+    quantities (docs/PAPERS.md §5: vertical gap around 8 mm, lateral gap change, switch
     deflection). ``args`` as :func:`vector_field`."""
     p, drive, _ = _args(args)
     k = _kinematics(t, y, p, drive)
@@ -423,14 +424,14 @@ def outputs(t, y, args) -> dict:
 def contact_margin(t, y, args):
     """min over all magnet points of (gap − 1 mm, 13.5 mm − |Δy|) [m]: < 0 means magnet–rail
     contact (a ``simulate`` event function). Source: the 13.5 mm lateral contact limit of
-    PAPERS.md §5; the 1 mm vertical margin is assumed. ``args`` as :func:`vector_field`."""
+    docs/PAPERS.md §5; the 1 mm vertical margin is assumed. ``args`` as :func:`vector_field`."""
     p, drive, _ = _args(args)
     k = _kinematics(t, y, p, drive)
     return jnp.minimum(jnp.min(k["gap"] - 1e-3), jnp.min(13.5e-3 - jnp.abs(k["dy"])))
 
 
 def crossing(speed, lead=3.0) -> drives.ConstantSpeed:
-    """The drive of a crossing (the paper's case 2, 5–25 km/h; PAPERS.md §5): constant
+    """The drive of a crossing (the paper's case 2, 5–25 km/h; docs/PAPERS.md §5): constant
     ``speed`` [m/s] > 0 with the vehicle's front ``lead`` [m] before the switch entry at
     t = 0."""
     check_positive("speed", speed, unit="m/s")  # skipped for traced speeds (vmap)
@@ -450,7 +451,7 @@ def run(params: Params, drive, excitation=None, *, t1=None, n_save: int = 801, *
 
     - ``t1`` [s]: ``None`` is the natural horizon of a crossing (speed V > 0): until the rear
       has left the switch by 1 m, (−start + 2·12.2 m + switch length + 1 m)/V (the paper's
-      case 2, PAPERS.md §5; :func:`crossing` builds the drive). A standing vehicle (e.g. under
+      case 2, docs/PAPERS.md §5; :func:`crossing` builds the drive). A standing vehicle (e.g. under
       the case-1 shaker) needs ``t1``.
     - Defaults rtol = 1e-5, atol = 1e-8 when moving; rtol = 1e-6, atol = 1e-9 standing (the
       shaker's sweep resolves the girder resonances); max_steps = 400 000. Keyword arguments go

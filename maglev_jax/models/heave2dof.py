@@ -1,5 +1,5 @@
 r"""Two-dof heave model of the GA Urban Maglev vehicle (GA Urban Maglev §"2 dof model", eqs. 5, 8;
-PAPERS.md §1a).
+docs/PAPERS.md §1a).
 
 A magnet frame (bogie) of mass m1 rides on the magnetic primary "spring" k1 (damping c1) over the
 guideway elevation r(t); the car body m2 rides on the secondary k2, c2 (displacements upward from
@@ -73,13 +73,13 @@ STATES = ("magnet_disp", "carbody_disp", "magnet_vel", "carbody_vel")
 INPUTS = ("guideway", "guideway_rate")
 OUTPUTS = ("carbody_acc", "carbody_disp", "gap", "stroke")
 
-#: Car-body-side masses of the GA paper by load case [kg] (PAPERS.md §1: 9 500 kg empty,
+#: Car-body-side masses of the GA paper by load case [kg] (docs/PAPERS.md §1: 9 500 kg empty,
 #: 13 000 kg half full, 16 500 kg full).
 _GA_CARBODY_MASS = {"empty": 9500.0, "half": 13000.0, "full": 16500.0}
 
 
 class Params(ParamModule):
-    r"""Parameters of the two-dof heave model (GA Urban Maglev eqs. 5, 8; PAPERS.md §1a). Every
+    r"""Parameters of the two-dof heave model (GA Urban Maglev eqs. 5, 8; docs/PAPERS.md §1a). Every
     field is a float array (differentiable).
 
     Concrete values are validated (masses and stiffnesses > 0, dampings ≥ 0, all finite:
@@ -141,7 +141,7 @@ class Params(ParamModule):
 
 
 def state_space(params: Params) -> lti.StateSpace:
-    r"""The linear model as an :class:`lti.StateSpace` (GA eqs. 5, 8; PAPERS.md §1a): states
+    r"""The linear model as an :class:`lti.StateSpace` (GA eqs. 5, 8; docs/PAPERS.md §1a): states
     (z1, z2, ż1, ż2) [m, m, m/s, m/s], inputs (r [m], ṙ [m/s]), outputs ``carbody_acc`` [m/s²],
     ``carbody_disp``, ``gap``, ``stroke`` [m] (module docstring).
 
@@ -200,14 +200,15 @@ def natural_frequencies(params: Params) -> tuple[jax.Array, jax.Array]:
 # Nonlinear (cubic primary) time-domain model
 # --------------------------------------------------------------------------------------------
 
-#: Halbach wavelength of the GA magnets [m] (PAPERS.md §1b: λ = 0.4 m).
+#: Halbach wavelength of the GA magnets [m] (docs/PAPERS.md §1b: λ = 0.4 m).
 GA_HALBACH_WAVELENGTH = 0.4
 
 
 def cubic_primary_coefficients(k1, wavelength=GA_HALBACH_WAVELENGTH):
     r"""Documented choice for the GA cubic primary spring (the paper does not print its fit).
 
-    The Halbach lift falls exponentially with the gap, F ∝ exp(−2kδ) with k = 2π/λ (PAPERS.md §1b,
+    The Halbach lift falls exponentially with the gap, F ∝ exp(−2kδ) with k = 2π/λ (docs/PAPERS.md
+    §1b,
     eq. 9 reading). Scaling that law so that its slope at δ = 0 equals the paper's equivalent
     stiffness k1, F = F0·exp(−2kδ) with F0 = k1/(2k), and keeping its cubic Taylor polynomial:
 

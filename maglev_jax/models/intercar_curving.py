@@ -1,6 +1,6 @@
 r"""Two coupled urban EMS cars running through a curve, with an inter-car yaw damper (KIMM
-paper; PAPERS.md §4): lateral, yaw and roll of the car bodies, lateral and yaw of their eight
-bogies, the EMS magnets' lateral restoring force (the EMS switch paper's magnet, PAPERS.md §5,
+paper; docs/PAPERS.md §4): lateral, yaw and roll of the car bodies, lateral and yaw of their eight
+bogies, the EMS magnets' lateral restoring force (the EMS switch paper's magnet, docs/PAPERS.md §5,
 via :mod:`maglev_jax.magnets.ems`), air springs and a saturating damper between the car ends.
 
 Frame and kinematics (our linearisation of KIMM eqs. 1–3)
@@ -40,7 +40,7 @@ Bodies and dofs (22 dofs, 44 states)
 - Two car bodies (KIMM Mc1 ahead, Mc2 behind), each lateral y, yaw ψ, roll φ. Mass and
   inertias of the EMS switch paper's cabin (Table 2: 1.8e4 kg, I_xx 3.1e5, I_zz 2.2e5 kg·m²) —
   the same Korean urban vehicle family; KIMM gives none. Car centres ``car_pitch`` = 13 m apart
-  (12 m bodies, Table 2 of paper 5 / PAPERS.md §5, and a 1 m gangway; assumed).
+  (12 m bodies, Table 2 of paper 5 / docs/PAPERS.md §5, and a 1 m gangway; assumed).
 - Four bogies under each car (centres ±1.5, ±4.5 m: 2.6 m bogies on a 3 m pitch, as
   :mod:`~maglev_jax.models.ems_switch`; assumed), each lateral y and yaw ψ; 2 400 kg, I_zz
   5 000 kg·m² (paper 5's Table 2 parts; assumed as there).
@@ -96,7 +96,7 @@ Lateral gap: the lateral offset Δy between magnet force point and rail, per bog
 with the larger |Δy| (signed). Lateral acceleration felt in a car: ``lateral_acc_floor``, what
 a car-fixed accelerometer over an end bogie reads (F_y/m + x·ṙ + g·φ, the quasi-static
 curving part included). Allowable range: ±``GAP_LIMIT`` = 13.5 mm, the EMS switch
-paper's magnet–rail contact margin (PAPERS.md §5; KIMM gives no number).
+paper's magnet–rail contact margin (docs/PAPERS.md §5; KIMM gives no number).
 
 State (a dict pytree): ``car`` (2, 6) = (y, ψ, φ, ẏ, r, φ̇); ``bogie`` (8, 4) = (y, ψ, ẏ, r).
 
@@ -153,7 +153,7 @@ OUTPUTS = ("car_position", "bogie_position", "yaw_acc", "yaw_rate", "yaw", "roll
            "ems_lateral_force", "damper_rate", "damper_force")  # fmt: skip
 
 N_CARS = 2
-"""Number of car bodies [-] (KIMM: two coupled cars Mc1, Mc2; PAPERS.md §4)."""
+"""Number of car bodies [-] (KIMM: two coupled cars Mc1, Mc2; docs/PAPERS.md §4)."""
 N_BOGIES = 8
 """Number of bogies [-], four per car (KIMM §2.2), numbered front to back (bogie 1 … 8)."""
 DAMPER_BOGIES = (3, 4)
@@ -161,7 +161,7 @@ DAMPER_BOGIES = (3, 4)
 "bogie 4", Figs. 8 and 11) and car 2's front bogie."""
 GAP_LIMIT = 13.5e-3
 """Allowable lateral gap |Δy| [m]: the magnet–rail contact margin of the EMS switch paper
-(PAPERS.md §5), taken for the same Korean urban vehicle (KIMM gives no number)."""
+(docs/PAPERS.md §5), taken for the same Korean urban vehicle (KIMM gives no number)."""
 POLE_WIDTH = 0.010
 """Magnet pole width w_m [m]: the value the EMS switch model calibrated against paper 5's
 measured lateral gaps (``ems_switch.CALIBRATED_POLE_WIDTH``; repeated here because a model
@@ -172,7 +172,8 @@ _CAR_OF_BOGIE = np.repeat(np.arange(N_CARS), 4)
 
 class Params(ParamModule):
     """Vehicle, magnets, air springs and inter-car damper of the KIMM two-car train
-    (PAPERS.md §4; masses from Table 2 of paper 5, PAPERS.md §5; the module docstring and each
+    (docs/PAPERS.md §4; masses from Table 2 of paper 5, docs/PAPERS.md §5; the module docstring and
+    each
     field give every value's source); SI units. Concrete values are validated (``ValueError``
     naming the field and the allowed range)."""
 
@@ -215,7 +216,7 @@ class Params(ParamModule):
     as the EMS switch model)."""
     damper_c: jax.Array = eqx.field(converter=as_float)
     """Inter-car damper coefficient c per damper [N·s/m] (assumed 3e5, a stiff railway yaw
-    damper; 0 = no damper; the design parameter, PAPERS.md §4)."""
+    damper; 0 = no damper; the design parameter, docs/PAPERS.md §4)."""
     damper_force_max: jax.Array = eqx.field(converter=as_float)
     """Saturation force F_max of each damper [N] (assumed 2e4, a relief force typical of
     railway yaw dampers; > 0)."""
@@ -250,7 +251,7 @@ class Params(ParamModule):
 
     @classmethod
     def kimm_urban(cls, damper: bool = True, **overrides) -> Params:
-        """The KIMM two-car urban EMS train (module docstring; PAPERS.md §4 and §5) [SI units];
+        """The KIMM two-car urban EMS train (module docstring; docs/PAPERS.md §4 and §5) [SI units];
         ``damper=False`` sets ``damper_c = 0``. Keyword overrides replace fields."""
         values = dict(
             magnet=ems.EMSMagnetParams.korea_urban(w_m=POLE_WIDTH),
@@ -279,14 +280,14 @@ def _args(args) -> drives.Args:
 
 def total_mass(p: Params) -> jax.Array:
     """Mass of the whole train [kg]: two car bodies and eight bogies (the mass the quasi-static
-    lateral balance carries; PAPERS.md §4)."""
+    lateral balance carries; docs/PAPERS.md §4)."""
     return N_CARS * p.m_car + N_BOGIES * p.m_bogie
 
 
 def damper_force(p: Params, v) -> jax.Array:
     r"""Force of one inter-car damper [N] at the elongation rate ``v`` [m/s]:
     F = F_max·tanh(c·v/F_max) (tension positive; Source: assumed — the saturating law standing
-    in for KIMM Fig. 4's curve, PAPERS.md §4)."""
+    in for KIMM Fig. 4's curve, docs/PAPERS.md §4)."""
     return p.damper_force_max * jnp.tanh(p.damper_c * as_float(v) / p.damper_force_max)
 
 
@@ -370,14 +371,14 @@ def _dynamics(t, y, p: Params, al: geometry.CompoundAlignment, drive: drives.Con
 
 def vector_field(t, y, args):
     """dy/dt of the two-car curving model (module docstring; KIMM eqs. 1–4 and 8–10,
-    PAPERS.md §4); ``args = drives.Args(params, drive, alignment)`` (a 3-tuple is converted;
+    docs/PAPERS.md §4); ``args = drives.Args(params, drive, alignment)`` (a 3-tuple is converted;
     else ``TypeError``); state units [m, rad, m/s, rad/s]."""
     p, drive, al = _args(args)
     return _dynamics(t, y, p, al, drive)[0]
 
 
 def outputs(t, y, args) -> dict:
-    r"""Named outputs (PAPERS.md §4), per car (2,) unless noted:
+    r"""Named outputs (docs/PAPERS.md §4), per car (2,) unless noted:
 
     - ``car_position`` [m]: arc position of the car centre; ``bogie_position`` (8,) [m];
     - ``yaw_acc`` [rad/s²]: absolute yaw acceleration ṙ (KIMM Figs. 6, 7, 9, 10);
@@ -422,7 +423,7 @@ def initial_state(params: Params, drive, excitation=None) -> dict:
     """Every body centred on the track, aligned with its tangent and turning with it (yaw rate
     V·κ at its reference point) at t = 0; all other rates zero [m, rad, m/s, rad/s]. On a
     tangent this is the exact equilibrium (Source: assumed — the runs start on the entry
-    tangent, PAPERS.md §4). ``excitation`` is the alignment (:func:`vector_field`)."""
+    tangent, docs/PAPERS.md §4). ``excitation`` is the alignment (:func:`vector_field`)."""
     p = params
     p, drive, al = _args((p, drive, excitation))
     s_car, s_bog = _reference_positions(p, drive, 0.0)
@@ -470,7 +471,7 @@ def run(
     (``None``: until car 2's centre is ``tail`` [m] past the curve, :func:`run_time`);
     ``n_save`` equally spaced saves with :func:`outputs`. Tsit5 with the PID controller and
     :func:`jump_times` plus ``drive.jump_times`` as ``jump_ts`` (diffrax; KIMM curving runs,
-    PAPERS.md §4). Traceable in ``p``, the alignment and the speed (``vmap`` over curves,
+    docs/PAPERS.md §4). Traceable in ``p``, the alignment and the speed (``vmap`` over curves,
     damper settings, speeds; ``grad`` through the solve with the default reverse-mode adjoint,
     ``jacfwd`` with ``adjoint=diffrax.ForwardMode()``). Further keyword arguments go to
     :func:`maglev_jax.simulate.simulate`. The speed must be > 0 (``ValueError``, for concrete
@@ -525,7 +526,7 @@ def quasi_static_state(
     ẏ = 0, r = Vκ, φ̇ = 0), positions from Newton's method on the accelerations [m, rad]. In a
     steady arc (every body inside it) this is the train's steady curving equilibrium, where the
     EMS restoring forces carry the whole unbalanced force: Σ F_ems = m_total·a_u
-    (PAPERS.md §4, the acceptance balance). ``iterations`` Newton steps (a Python loop over one
+    (docs/PAPERS.md §4, the acceptance balance). ``iterations`` Newton steps (a Python loop over one
     compiled step)."""
     q = jnp.zeros(3 * N_CARS + 2 * N_BOGIES)
     t = as_float(t)

@@ -1,5 +1,5 @@
 r"""Transrapid vertical dynamics over rigid girders on elastomer bearings (Hägele & Dignath 2008;
-PAPERS.md §3): a three-section train at constant speed crosses ``n_girders`` (≥ 3) dynamic
+docs/PAPERS.md §3): a three-section train at constant speed crosses ``n_girders`` (≥ 3) dynamic
 girders between fixed half-infinite guideway parts; the foundation force and torque under the
 girder joints.
 
@@ -38,10 +38,10 @@ coupling is energy-consistent), and ``ẇ̄`` the surface velocity under the mov
 (girder rates plus the convective ``v β_g``). The load on girder g is ``Σ_i F_i φ_ig``, its
 moment about the girder centre ``Σ_i F_i (φ_ig (x_i − x_cg) + μ_ig)``.
 
-Values (paper / PAPERS.md §3 or assumed; the paper gives no masses or inertias)
+Values (paper / docs/PAPERS.md §3 or assumed; the paper gives no masses or inertias)
 -------------------------------------------------------------------------------
 - c_magnet = 1.4e5 N/m, d_magnet = 2.598e4 N·s/m per magnet: paper §2.2.4.
-- Middle section 60 t (PAPERS.md §3: max 65 t; 60 t makes the bearing stiffness from the
+- Middle section 60 t (docs/PAPERS.md §3: max 65 t; 60 t makes the bearing stiffness from the
   40 µm compression give 63 Hz): car body 42 t, four chassis of 2.5 t, magnets (a left–right
   pair in the 2-D model) 1.0 t each, eight magnet masses counted to the section (the outer
   two magnets are half the end sections'). F̄ = 60 t·g/8 = 73.6 kN per magnet (all nine: the
@@ -148,7 +148,7 @@ STATE_NAMES = state_names(3)
 
 
 class Params(ParamModule):
-    r"""Middle section, end-section loads, magnets, air springs and girders. Source: PAPERS.md
+    r"""Middle section, end-section loads, magnets, air springs and girders. Source: docs/PAPERS.md
     §3 and paper §2.2.4 where given, otherwise assumed (module docstring, per value). Masses
     [kg], inertia [kg·m²], stiffness [N/m], damping [N·s/m], forces [N], lengths [m].
 
@@ -184,7 +184,7 @@ class Params(ParamModule):
     end_magnet_load: jax.Array = eqx.field(converter=as_float)
     """Nominal force of an end-section magnet [N] (assumed: 0.9 × the middle's)."""
     section_length: jax.Array = eqx.field(converter=as_float)
-    """Middle-section length [m] (assumed: eight magnet lengths, 24.8 m; PAPERS.md §3)."""
+    """Middle-section length [m] (assumed: eight magnet lengths, 24.8 m; docs/PAPERS.md §3)."""
     gravity: jax.Array = eqx.field(converter=as_float)
     """Gravitational acceleration g [m/s²] (standard)."""
 
@@ -254,7 +254,7 @@ def _args(args) -> drives.Args:
 def magnet_positions(p: Params, x_centre) -> jax.Array:
     r"""Centres of the 23 magnets [m], front first, for the middle section's centre at
     ``x_centre`` [m] (the magnets on the magnet pitch L, the middle section's nine at offsets
-    4L … −4L). Source: paper §2.2.1 and §4.4 (23 magnets; PAPERS.md §3)."""
+    4L … −4L). Source: paper §2.2.1 and §4.4 (23 magnets; docs/PAPERS.md §3)."""
     return as_float(x_centre) + p.tables.length * jnp.asarray(MAGNET_OFFSETS)
 
 
@@ -341,7 +341,7 @@ def vector_field(t, y, args):
     at time ``t`` [s]; ``args = drives.Args(params, drive, None)`` (a 3-tuple is converted;
     else ``TypeError``), ``drive`` a ``drives.ConstantSpeed`` whose ``start`` is the middle
     section's centre at t = 0 (the paper's constant speed: a ``TakeOff`` is refused). Source:
-    paper eqs. 3, 13–14 (Newton–Euler of the middle section, rigid girders), PAPERS.md §3."""
+    paper eqs. 3, 13–14 (Newton–Euler of the middle section, rigid girders), docs/PAPERS.md §3."""
     p, drive, _ = _args(args)
     return _rhs(p, drive.position(t), drive.speed, y)
 
@@ -352,7 +352,7 @@ def outputs(t, y, args) -> dict:
     ``girder_pitch`` [rad], ``girder_load`` [N] and ``girder_moment`` [N·m] (n,), ``magnet_force``
     [N] and ``gap_change`` [m] of the nine middle magnets, ``chassis_heave`` [m] (4,),
     ``carbody_heave`` [m], ``carbody_pitch`` [rad], ``position`` [m] (middle-section centre).
-    ``args`` as :func:`vector_field`. Source: paper §2.2.3, §4.4 (PAPERS.md §3)."""
+    ``args`` as :func:`vector_field`. Source: paper §2.2.3, §4.4 (docs/PAPERS.md §3)."""
     p, drive, _ = _args(args)
     x_c = drive.position(t)
     f = _forces(p, x_c, drive.speed, y)

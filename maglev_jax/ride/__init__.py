@@ -1,7 +1,7 @@
 r"""Ride quality from frequency responses and PSDs: spectra, ISO 2631 and Sperling.
 
 ``ride`` knows nothing of vehicle models; it takes frequency responses, one-sided PSD arrays and
-frequency grids (RIDE.md). Submodules:
+frequency grids (docs/RIDE.md). Submodules:
 
 * :mod:`~maglev_jax.ride.spectra` — response PSDs, RMS, one-third-octave band RMS, PSD unit
   conversions (re-exported here);

@@ -1,7 +1,7 @@
 r"""ISO 2631 whole-body vibration: frequency weightings, weighted RMS and the 1978 boundaries.
 
 * Frequency weightings Wk, Wd (ISO 2631-1:1997, realised as in ISO 8041) and Wb (ISO 2631-4, or
-  the EN 12299 variant) as the analogue cascade of RIDE.md, "ISO 2631-1:1997 / ISO 8041".
+  the EN 12299 variant) as the analogue cascade of docs/RIDE.md, "ISO 2631-1:1997 / ISO 8041".
 * Weighted RMS :math:`a_w = \sqrt{\int |W(f)|^2 G_a(f)\,df}` from a one-sided acceleration PSD
   per Hz, the combined vibration total value and the ISO 2631-1 comfort phrases.
 * The ISO 2631 (1978/1985) one-third-octave band limits (fatigue-decreased proficiency, reduced
@@ -53,12 +53,12 @@ class _Cascade(NamedTuple):
     k: float
 
 
-# RIDE.md table (ISO 2631-1:1997 Annex A / ISO 8041; Wb from ISO 2631-4).
+# docs/RIDE.md table (ISO 2631-1:1997 Annex A / ISO 8041; Wb from ISO 2631-4).
 _CASCADES: dict[tuple[str, str | None], _Cascade] = {
     ("Wk", None): _Cascade(0.4, 100.0, 12.5, 12.5, 0.63, 2.37, 0.91, 3.35, 0.91, 1.0),
     ("Wd", None): _Cascade(0.4, 100.0, 2.0, 2.0, 0.63, math.inf, 1.0, math.inf, 1.0, 1.0),
     ("Wb", "iso2631-4"): _Cascade(0.4, 100.0, 16.0, 16.0, 0.55, 2.5, 0.9, 4.0, 0.95, 1.024),
-    # EN 12299: same corners and gain, Q4 = 0.63, Q5 = Q6 = 0.8 (RIDE.md); differs from the
+    # EN 12299: same corners and gain, Q4 = 0.63, Q5 = Q6 = 0.8 (docs/RIDE.md); differs from the
     # ISO 2631-4 curve by up to about 13 % (near 17 Hz).
     ("Wb", "en12299"): _Cascade(0.4, 100.0, 16.0, 16.0, 0.63, 2.5, 0.8, 4.0, 0.8, 1.024),
 }
@@ -96,7 +96,7 @@ def weighting(f_hz: Any, name: str, *, variant: str | None = None) -> jnp.ndarra
             (\omega_5/\omega_6)^2 \quad\text{(upward step)}\\
         W &= H_h H_l H_t H_s
 
-    with the corners of RIDE.md's table (an infinite corner removes its stage; Wd has no step):
+    with the corners of docs/RIDE.md's table (an infinite corner removes its stage; Wd has no step):
 
     ======  ====  ===  ====  ====  ====  ====  ====  ====  ====  =====
     W       f1    f2   f3    f4    Q4    f5    Q5    f6    Q6    K
@@ -148,7 +148,8 @@ def weighting(f_hz: Any, name: str, *, variant: str | None = None) -> jnp.ndarra
 
 def weighting_magnitude(f_hz: Any, name: str, *, variant: str | None = None) -> jnp.ndarray:
     r"""Magnitude :math:`|W(j2\pi f)|` [-] of :func:`weighting` (same arguments; ``f_hz`` [Hz]):
-    the ISO 2631-1:1997 / ISO 8041 weighting cascade of RIDE.md (Wb: ISO 2631-4 or EN 12299)."""
+    the ISO 2631-1:1997 / ISO 8041 weighting cascade of docs/RIDE.md (Wb: ISO 2631-4 or EN
+    12299)."""
     return jnp.abs(weighting(f_hz, name, variant=variant))
 
 
@@ -242,7 +243,7 @@ def weighted_rms_series(
     return jnp.sqrt(jnp.sum(power, axis=-1)) / n
 
 
-# ISO 2631 (1978/1985) fatigue-decreased-proficiency levels (RIDE.md table): exposure time in
+# ISO 2631 (1978/1985) fatigue-decreased-proficiency levels (docs/RIDE.md table): exposure time in
 # hours -> a_z0 (vertical, 4-8 Hz) and a_h0 (horizontal, 1-2 Hz), m/s² RMS per 1/3-octave band.
 _EXPOSURE_H = np.array([1 / 60, 16 / 60, 25 / 60, 1.0, 2.5, 4.0, 8.0, 16.0, 24.0])
 _A_Z0 = np.array([2.80, 2.12, 1.80, 1.18, 0.71, 0.53, 0.315, 0.212, 0.14])
@@ -255,7 +256,7 @@ def boundary(
 ) -> jnp.ndarray:
     r"""ISO 2631 (1978/1985) limit of the RMS acceleration in a one-third-octave band.
 
-    Fatigue-decreased proficiency (FDP), valid 1–80 Hz (RIDE.md, "ISO 2631 (1978/1985)
+    Fatigue-decreased proficiency (FDP), valid 1–80 Hz (docs/RIDE.md, "ISO 2631 (1978/1985)
     boundaries"):
 
     * vertical (z): :math:`a_{z0}(T)\sqrt{4/f}` for :math:`1 \le f < 4` Hz, :math:`a_{z0}(T)` for
@@ -343,7 +344,7 @@ def vibration_total(
     Args:
         a_wx, a_wy, a_wz: weighted RMS accelerations along x, y, z [m/s²] (broadcastable).
         k: multiplying factors [-]; the default (1.4, 1.4, 1) is for a seated person's floor
-            vibration in comfort assessment (RIDE.md). Must be >= 0.
+            vibration in comfort assessment (docs/RIDE.md). Must be >= 0.
 
     Returns:
         :math:`a_v` [m/s²].

@@ -1,6 +1,6 @@
 r"""Response spectra, RMS values and one-third-octave band RMS.
 
-Conventions (RIDE.md, "PSD conventions"): every PSD here is **one-sided**. Temporal PSDs are
+Conventions (docs/RIDE.md, "PSD conventions"): every PSD here is **one-sided**. Temporal PSDs are
 per rad/s unless the name says ``_hz``: :math:`\sigma^2 = \int_0^\infty G_\omega\,d\omega
 = \int_0^\infty G_f\,df` with :math:`G_f(f) = 2\pi\,G_\omega(2\pi f)`. Angular frequency ``omega``
 is in rad/s, frequency ``f`` in Hz.
@@ -44,7 +44,7 @@ _NOMINAL_TOL_STEPS = 0.1
 
 
 class Bands(NamedTuple):
-    r"""One-third-octave bands (base-10 system, RIDE.md / ISO 266, IEC 61260).
+    r"""One-third-octave bands (base-10 system, docs/RIDE.md / ISO 266, IEC 61260).
 
     Band ``n`` has the exact centre :math:`f_m = 10^{n/10}` Hz and the edges
     :math:`f_m\,10^{\mp 1/20}` Hz, so neighbouring bands share an edge and
@@ -74,7 +74,7 @@ def third_octave_bands(f_min_hz: float, f_max_hz: float) -> Bands:
 
     The limits may be given as nominal ISO 266 values: a centre within 0.1 band step (about 2.3 %)
     of a limit counts as inside, so ``(1, 80)`` gives the 20 bands 1 ... 80 Hz (the exact 80 Hz
-    centre is 79.43 Hz) and ``(0.5, 80)`` the 23 bands 0.5 ... 80 Hz. Source: RIDE.md
+    centre is 79.43 Hz) and ``(0.5, 80)`` the 23 bands 0.5 ... 80 Hz. Source: docs/RIDE.md
     ("One-third-octave bands"), ISO 266.
 
     Args:
@@ -185,7 +185,7 @@ def _abs2(H: jnp.ndarray) -> jnp.ndarray:
 
 def band_rms(omega: Any, psd: Any, bands: Any) -> jnp.ndarray:
     r"""RMS value in each frequency band: :math:`\sqrt{\int_{2\pi f_{l}}^{2\pi f_{u}} G(\omega)
-    \,d\omega}` (RIDE.md, "One-third-octave bands").
+    \,d\omega}` (docs/RIDE.md, "One-third-octave bands").
 
     The integral is the trapezoid rule on the grid with the band edges inserted by linear
     interpolation of the PSD (the exact integral of the piecewise-linear PSD), evaluated as a
@@ -231,7 +231,7 @@ def rms(omega: Any, psd: Any) -> jnp.ndarray:
         psd: one-sided PSD per rad/s on ``omega`` [u²/(rad/s)], shaped ``(..., n_omega)``.
 
     Returns:
-        RMS [u] shaped ``(...,)`` (source: RIDE.md, "PSD conventions").
+        RMS [u] shaped ``(...,)`` (source: docs/RIDE.md, "PSD conventions").
     """
     omega, psd = jnp.asarray(omega), jnp.asarray(psd)
     _check_grid(omega, psd)
@@ -241,7 +241,7 @@ def rms(omega: Any, psd: Any) -> jnp.ndarray:
 def response_psd(H: Any, input_psd: Any, *, full: bool = False) -> jnp.ndarray:
     r"""One-sided output PSD(s) of a linear system driven by stationary random inputs.
 
-    :math:`G_y(\omega) = H(j\omega)\,G_r(\omega)\,H(j\omega)^{\mathsf H}` (RIDE.md, "PSD
+    :math:`G_y(\omega) = H(j\omega)\,G_r(\omega)\,H(j\omega)^{\mathsf H}` (docs/RIDE.md, "PSD
     conventions"); for a single input this is :math:`G_y = |H|^2 G_r`.
 
     Accepted forms (``n_omega`` is always the last axis; the PSD unit is preserved, so per rad/s
@@ -317,14 +317,15 @@ def psd_per_hz(psd_omega: Any) -> jnp.ndarray:
     r"""Convert a one-sided PSD per rad/s to per Hz: :math:`G_f(f) = 2\pi\,G_\omega(2\pi f)`.
 
     The values are rescaled only; the caller evaluates both on matching grids
-    (:math:`f = \omega/2\pi`): [u²/(rad/s)] in, [u²/Hz] out. Source: RIDE.md, "PSD conventions".
+    (:math:`f = \omega/2\pi`): [u²/(rad/s)] in, [u²/Hz] out. Source: docs/RIDE.md, "PSD
+    conventions".
     """
     return 2.0 * jnp.pi * jnp.asarray(psd_omega)
 
 
 def psd_per_rad_s(psd_hz: Any) -> jnp.ndarray:
     r"""Convert a one-sided PSD per Hz to per rad/s: :math:`G_\omega(\omega) = G_f(\omega/2\pi)
-    / 2\pi`: [u²/Hz] in, [u²/(rad/s)] out. Inverse of :func:`psd_per_hz`. Source: RIDE.md, "PSD
+    / 2\pi`: [u²/Hz] in, [u²/(rad/s)] out. Inverse of :func:`psd_per_hz`. Source: docs/RIDE.md, "PSD
     conventions"."""
     return jnp.asarray(psd_hz) / (2.0 * jnp.pi)
 

@@ -1,10 +1,10 @@
-r"""Sperling ride index Wz (Sperling's ride index as given in RIDE.md, "Sperling ride index").
+r"""Sperling ride index Wz (Sperling's ride index as given in docs/RIDE.md, "Sperling ride index").
 
 Frequencies in Hz, accelerations in m/s², acceleration PSDs one-sided per Hz
 ((m/s²)²/Hz; convert a per-rad/s PSD with :func:`maglev_jax.ride.psd_per_hz`). Pure
 ``jax.numpy``: jit/vmap/grad-safe; value checks run only on concrete values.
 
-Note on the two forms of Wz in RIDE.md: :math:`W_z = 4.42\,a_B^{0.3}` and
+Note on the two forms of Wz in docs/RIDE.md: :math:`W_z = 4.42\,a_B^{0.3}` and
 :math:`W_z = (2\cdot10^4 \int B^2 G_a\,df)^{0.15}` are the same law up to the rounding of the
 constant, since :math:`(2\cdot10^4)^{0.15} = 4.41728`; the first is 0.062 % larger. This module
 uses the second (integral) form. Both are the weighted-RMS form of the index: for a single
@@ -37,7 +37,7 @@ def weighting(f_hz: Any, axis: str = "vertical") -> jnp.ndarray:
                                {(1 - 0.277 f^2)^2 + (1.563 f - 0.0368 f^3)^2}},
         \qquad B_y = 1.25\,B_z
 
-    (RIDE.md, "Sperling ride index").
+    (docs/RIDE.md, "Sperling ride index").
 
     Args:
         f_hz: frequency in Hz (>= 0, checked when concrete), any shape.
@@ -59,7 +59,7 @@ def weighting(f_hz: Any, axis: str = "vertical") -> jnp.ndarray:
 
 def wz(f_hz: Any, acc_psd_hz: Any, axis: str = "vertical") -> jnp.ndarray:
     r"""Sperling ride index :math:`W_z = \left(2\cdot10^4 \int B(f)^2 G_a(f)\,df\right)^{0.15}`
-    (RIDE.md; trapezoid rule on the given grid).
+    (docs/RIDE.md; trapezoid rule on the given grid).
 
     Equivalently :math:`W_z \approx 4.42\,a_B^{0.3}` with the B-weighted RMS
     :math:`a_B = \sqrt{\int B^2 G_a\,df}` in m/s²; the two agree to 0.062 %
@@ -79,7 +79,8 @@ def wz(f_hz: Any, acc_psd_hz: Any, axis: str = "vertical") -> jnp.ndarray:
     return (2.0e4 * jnp.trapezoid(b**2 * g, f, axis=-1)) ** 0.15
 
 
-#: Sperling scale from RIDE.md: (scale value, rating). :func:`rating_label` treats each value as
+#: Sperling scale from docs/RIDE.md: (scale value, rating). :func:`rating_label` treats each value
+#: as
 #: the upper limit of its rating.
 RATING_SCALE = (
     (1.0, "very good"),
@@ -93,7 +94,7 @@ RATING_SCALE = (
 
 
 def rating_label(wz: float) -> str:
-    r"""Rating phrase for a Sperling index (RIDE.md scale: 1 very good, 2 good, 2.5 fairly
+    r"""Rating phrase for a Sperling index (docs/RIDE.md scale: 1 very good, 2 good, 2.5 fairly
     good, 3 satisfactory, 3.5 acceptable, 4 just fit to run, 4.5 not fit to run).
 
     The scale gives points, not ranges; a value receives the rating of the first scale point

@@ -34,7 +34,7 @@ def open_store(store: str | os.PathLike):
     Takes no lock: every file is replaced atomically, so a reader sees only whole chunks, and a
     store still being written is refused as incomplete. The store itself has no physical units:
     each variable's unit is in the dataset's ``units`` attrs. The store is numpy ``.npz`` chunks
-    plus ``meta.json``, not zarr (README design notes).
+    plus ``meta.json``, not zarr (docs/design-notes.md).
     """
     if not isinstance(store, str | os.PathLike):
         raise TypeError(f"store must be a directory path; got {type(store).__name__}")

@@ -1,7 +1,7 @@
 r"""The gap controller of the Korean urban EMS maglev: a five-state observer fed by the gap sensor
 and the magnet accelerometer, a state-feedback voltage law, and the linear and nonlinear loop of
 one magnet carrying its share of the vehicle (EMS switch paper §2.3, eqs. 14–16, Table 4;
-PAPERS.md §5).
+docs/PAPERS.md §5).
 
 Coordinates and signs
 ---------------------
@@ -85,7 +85,7 @@ anti-roll beams) by the number of magnets. We read the vehicle as having **four 
 bogie, 32 in all** (1598 kg, 15.67 kN each): this is the only count consistent with Table 4's
 i0 = 24 A being the operating current (F0/weight = 1.075). The paper's "eight electromagnets
 … (four pairs on each side)" per bogie would give 64 magnets of 864 kg (F0/weight = 1.99),
-PAPERS.md's "four magnet pairs per bogie side" 128 (3.5): pass ``magnets_per_bogie``.
+docs/PAPERS.md's "four magnet pairs per bogie side" 128 (3.5): pass ``magnets_per_bogie``.
 
 The magnet and its controller as a block; the single-magnet model
 ------------------------------------------------------------------

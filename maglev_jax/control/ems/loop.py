@@ -187,7 +187,7 @@ def observer(p: ControllerParams) -> lti.StateSpace:
     r"""The five-state observer (module docstring): inputs ("gap", "magnet_acc") = (g_m [m],
     a_m [m/s²]), outputs ``OBSERVER_OUTPUTS`` = (â [m/s²], v̂ [m/s], x̂ [m], ĝ' [m/s], ĝ [m]),
     states ``STATES_CTRL``. Source: our reading of the EMS switch paper's eq. 16 (matrices
-    unreadable) with Table 4's T1, T3, T4, V1, V2 (PAPERS.md §5; module docstring)."""
+    unreadable) with Table 4's T1, T3, T4, V1, V2 (docs/PAPERS.md §5; module docstring)."""
     A, B, C, D = _observer_matrices(p)
     return lti.StateSpace(
         A, B, C, D, inputs=CTRL_INPUTS, outputs=OBSERVER_OUTPUTS, states=STATES_CTRL
@@ -197,7 +197,7 @@ def observer(p: ControllerParams) -> lti.StateSpace:
 def feedback_gains(p: ControllerParams) -> jax.Array:
     r"""The SI gain row k (5,) with Δv = k · (â, v̂, x̂, ĝ', ĝ) [V per unit of each estimate]:
     k = −G (K_zpp τ², K_zp τ, K_z, −K_gp τ, −K_g): [V/(m/s²)], [V/(m/s)], [V/m], [V/(m/s)],
-    [V/m]. Source: Table 4's dimensionless gains (PAPERS.md §5); the scales G, τ are assumed
+    [V/m]. Source: Table 4's dimensionless gains (docs/PAPERS.md §5); the scales G, τ are assumed
     (module docstring)."""
     G, tau = p.volts_per_metre, p.time_unit
     return -G * jnp.stack([p.K_zpp * tau**2, p.K_zp * tau, p.K_z, -p.K_gp * tau, -p.K_g])
@@ -208,7 +208,7 @@ def controller(p: ControllerParams) -> lti.StateSpace:
     measured magnet acceleration ẍ [m/s²], up positive), output ("voltage",) = the coil voltage
     deviation Δv [V]; states ``STATES_CTRL`` (the observer's). Source: state feedback on the
     :func:`observer` estimates with :func:`feedback_gains` (EMS switch paper eqs. 15–16,
-    Table 4; PAPERS.md §5)."""
+    Table 4; docs/PAPERS.md §5)."""
     A, B, C, D = _observer_matrices(p)
     k = feedback_gains(p)[None, :]
     return lti.StateSpace(
@@ -223,7 +223,7 @@ def controller(p: ControllerParams) -> lti.StateSpace:
 
 def equilibrium_current(magnet: EMSMagnetParams, mass) -> jax.Array:
     """The current [A] that carries ``mass`` [kg] × g_n at the target gap z0 [m], from the
-    force law F = (μ0N²A/4)(i/z)² of the EMS switch paper's eq. 3 (PAPERS.md §5;
+    force law F = (μ0N²A/4)(i/z)² of the EMS switch paper's eq. 3 (docs/PAPERS.md §5;
     :func:`maglev_jax.magnets.ems.nominal_current`)."""
     check_positive("mass", mass, unit="kg")
     return magnet_ems.nominal_current(magnet, as_float(mass) * STANDARD_GRAVITY, magnet.z0)
@@ -266,7 +266,7 @@ def single_magnet_loop(
       ``LOOP_OUTPUTS`` (the voltage is now the controller's).
 
     Source: the linearised magnet of the EMS switch paper's eqs. 3–9 in flux form and the
-    :func:`controller` (PAPERS.md §5; module docstring).
+    :func:`controller` (docs/PAPERS.md §5; module docstring).
     """
     Ap, Bp, Cp, Dp = _plant(magnet, mass)
     ol = lti.StateSpace(
@@ -293,7 +293,8 @@ def loop_gain(magnet: EMSMagnetParams, ctrl: ControllerParams, mass) -> lti.Stat
     acceleration, K the :func:`controller`), so the closed loop's characteristic equation is
     1 + L(s) = 0; input ("voltage",) [V], output ("loop_return",) [V], so L is dimensionless
     [V/V]. Its crossover is the loop's bandwidth. Source: the standard broken-loop (Nyquist)
-    construction on :func:`single_magnet_loop`'s plant and :func:`controller` (PAPERS.md §5)."""
+    construction on :func:`single_magnet_loop`'s plant and :func:`controller` (docs/PAPERS.md
+    §5)."""
     Ap, Bp, Cp, _ = _plant(magnet, mass)
     k = controller(ctrl)
     Bv, Cm = Bp[:, :1], Cp[:2]
@@ -311,7 +312,7 @@ def static_stiffness(magnet: EMSMagnetParams, ctrl: ControllerParams, mass) -> j
     r"""The closed loop's static stiffness k_s = K_i G (K_z + K_g)/R − K_z,mag [N/m]: a constant
     upward force f gives Δg = −f/k_s; k_s > 0 is the static stability condition (module
     docstring). Needs R > 0 [Ω]. Source: the DC limit of the linearised loop (EMS switch paper
-    eqs. 8–9 and Table 4; PAPERS.md §5)."""
+    eqs. 8–9 and Table 4; docs/PAPERS.md §5)."""
     check_positive("R", magnet.R, unit="Ω (static_stiffness needs a resistive coil)")
     lin = magnet_ems.linearization(magnet, equilibrium_current(magnet, mass), magnet.z0)
     return lin["K_i"] * ctrl.volts_per_metre * (ctrl.K_z + ctrl.K_g) / magnet.R - lin["K_z"]
@@ -337,7 +338,7 @@ class EMSBlock(ParamModule):
     - :meth:`rhs` ``(y_block, gap, magnet_acc) -> dy_block`` for the block's derivatives;
     - :meth:`equilibrium` for its rest state, :meth:`current` and :meth:`voltage` for outputs.
 
-    Equations (module docstring; EMS switch paper eqs. 3, 7, 14–16, Table 4; PAPERS.md §5):
+    Equations (module docstring; EMS switch paper eqs. 3, 7, 14–16, Table 4; docs/PAPERS.md §5):
 
     .. math::
 

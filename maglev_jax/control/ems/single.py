@@ -41,7 +41,7 @@ class SingleMagnet(ParamModule):
     r"""Parameters of the single-magnet model (:func:`vector_field`): the magnet, the controller,
     the carried ``mass`` [kg] and a constant upward external ``force`` [N] on the magnet. The
     rail is the excitation: ``drives.Args(SingleMagnet(...), drive, rail)`` (:func:`vector_field`).
-    Source: EMS switch paper eqs. 3–9, 14–16 and Table 4 (PAPERS.md §5; module docstring)."""
+    Source: EMS switch paper eqs. 3–9, 14–16 and Table 4 (docs/PAPERS.md §5; module docstring)."""
 
     magnet: EMSMagnetParams
     """Nested structure: the electromagnet (:class:`EMSMagnetParams`; units on its fields)."""
@@ -159,7 +159,7 @@ def vector_field(t, y, args: drives.Args) -> jax.Array:
 def outputs(t, y, args: drives.Args) -> dict[str, jax.Array]:
     """Named outputs of :func:`vector_field`: absolute ``gap`` [m], ``magnet_acc`` [m/s²],
     ``current`` [A], ``voltage`` [V] (the linear loop's ``LOOP_OUTPUTS`` are their deviations)
-    and ``gap_rate`` [m/s] = ṙ − ẋ. Source: EMS switch paper eqs. 3 and 7 (PAPERS.md §5), as in
+    and ``gap_rate`` [m/s] = ṙ − ẋ. Source: EMS switch paper eqs. 3 and 7 (docs/PAPERS.md §5), as in
     :func:`vector_field`."""
     block, gap, gap_rate, acc = _signals(t, y, args)
     yb = y[2:]
@@ -177,7 +177,7 @@ def initial_state(params: SingleMagnet, drive=None, excitation=None) -> jax.Arra
     (:func:`rail`; ``drive`` defaults to ``drives.Standing()``): the magnet at rest (ẋ = 0)
     carrying its weight less the external force, m g_n − f [N]
     (:meth:`EMSBlock.equilibrium`), so x = r0 + z0 − g [m] and, for f = 0, the gap is z0,
-    ψ = L0 i_eq [Wb] (L0 = μ0N²A/(2 z0), EMS switch paper eqs. 8–9, PAPERS.md §5) and the
+    ψ = L0 i_eq [Wb] (L0 = μ0N²A/(2 z0), EMS switch paper eqs. 8–9, docs/PAPERS.md §5) and the
     controller states are zero. A moving rail (ṙ(0) ≠ 0) starts from this state with a
     transient."""
     drive = drives.Standing() if drive is None else drive

@@ -1,6 +1,6 @@
 r"""Seeded guideway irregularity profiles: PSD synthesis and a differentiable lookup type.
 
-A guideway profile is *data* (ARCHITECTURE.md, "Excitation is data"): it is synthesised once
+A guideway profile is *data* (docs/ARCHITECTURE.md, "Excitation is data"): it is synthesised once
 from a one-sided spatial PSD (conventions of :mod:`maglev_jax.guideway.spectra`: wavenumber
 ``Ω`` in rad/m, ``σ² = ∫₀^∞ G_Ω dΩ``) on a uniform grid, and looked up inside vector fields by
 interpolation, never re-summed from cosines per step.
@@ -11,9 +11,9 @@ interpolation, never re-summed from cosines per step.
   pad/magnet moving average, :meth:`Profile.sample` gives the time series a vehicle at constant
   speed sees.
 * :func:`synthesize` — random-phase (Rice/Shinozuka) synthesis from a spectrum callable
-  (RIDE.md, "Profile synthesis").
+  (docs/RIDE.md, "Profile synthesis").
 * :func:`random_walk_modules` — guideway modules with random-walk (or independent) joint errors,
-  straight between joints (GA Urban Maglev eq. 2, PAPERS.md §1a).
+  straight between joints (GA Urban Maglev eq. 2, docs/PAPERS.md §1a).
 
 Interpolation
 -------------

@@ -493,7 +493,7 @@ class Traverse(eqx.Module):
     (constructor arguments as the fields below; ``x_start`` defaults to the profile's start).
 
     Calling it at t [s] returns ``(value [m], rate [m/s])``. Source: the moving-vehicle mapping
-    of RIDE.md's PSD conventions (x = V·t, ω = Ω·V) on the Hermite lookup of :class:`Profile`.
+    of docs/RIDE.md's PSD conventions (x = V·t, ω = Ω·V) on the Hermite lookup of :class:`Profile`.
 
     Checks. ``speed`` must be finite and > 0 and ``x_start`` inside the profile; pass ``t_end``
     [s], the end of the simulation, to have the whole span ``x_start + V·[0, t_end]`` checked

@@ -1,4 +1,4 @@
-r"""Profile synthesis: random-phase synthesis from a PSD (:func:`synthesize`, RIDE.md "Profile
+r"""Profile synthesis: random-phase synthesis from a PSD (:func:`synthesize`, docs/RIDE.md "Profile
 synthesis") and guideway modules with joint errors (:func:`random_walk_modules`, GA Urban Maglev
 eq. 2); ``maglev_jax.guideway.profiles`` module docstring."""
 
@@ -86,7 +86,7 @@ def _cosine_sum(
     (0-based) of k = 1..N/2; the last sample repeats the first (period N·dx)."""
     n_bins = n_fft // 2
     d_omega = 2.0 * np.pi / (n_fft * dx)
-    amp_band = jnp.sqrt(2.0 * g * d_omega)  # RIDE.md: a_k = sqrt(2 G(Ω_k) ΔΩ)
+    amp_band = jnp.sqrt(2.0 * g * d_omega)  # docs/RIDE.md: a_k = sqrt(2 G(Ω_k) ΔΩ)
     amp = jnp.zeros((n_bins,), amp_band.dtype).at[k_lo:k_hi].set(amp_band)
 
     if method == "sum":
@@ -142,7 +142,7 @@ def synthesize(
     method: str = "ifft",
     x0: float = 0.0,
 ) -> Profile:
-    r"""Random-phase synthesis of a profile from a one-sided spatial PSD (RIDE.md).
+    r"""Random-phase synthesis of a profile from a one-sided spatial PSD (docs/RIDE.md).
 
     ``h(x) = Σ_k sqrt(2·G(Ω_k)·ΔΩ)·cos(Ω_k (x − x0) + φ_k)``, ``φ_k ~ U(0, 2π)`` iid, on the FFT
     grid ``Ω_k = k·ΔΩ``, ``ΔΩ = 2π/(N·dx)``, ``k = 1..⌊N/2⌋`` (``k = 0`` excluded: zero mean),

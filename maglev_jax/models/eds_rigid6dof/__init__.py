@@ -1,6 +1,6 @@
 r"""Six-dof rigid GA Urban Maglev vehicle: car body on four corner spring–dampers over a rigid
 magnetic frame on eight Halbach force points, LSM guidance, lift and thrust, landing wheels
-(GA Urban Maglev §5.3–5.4; PAPERS.md §1b–1d).
+(GA Urban Maglev §5.3–5.4; docs/PAPERS.md §1b–1d).
 
 Bodies (our reading of GA §5.3, "6800 kg for the car-body, 4840 kg for the car-body base and
 4860 for the levitation primary")

@@ -1,6 +1,6 @@
 r"""The six-dof vehicle's time-domain contract: :func:`vector_field` and :func:`outputs` on
 ``drives.Args(params, drive, guideway)`` (package docstring; docs/contract.md; GA §5.3–5.4,
-PAPERS.md §1d)."""
+docs/PAPERS.md §1d)."""
 
 from __future__ import annotations
 
@@ -97,7 +97,7 @@ def outputs(t, y, args) -> dict:
     - totals [N]: ``lift`` (Halbach), ``drag``, ``thrust``, ``wheel``.
 
     ``args`` as :func:`vector_field`. Source: the force laws of the module docstring (GA
-    eqs. 9–12, 21; PAPERS.md §1b–1d).
+    eqs. 9–12, 21; docs/PAPERS.md §1b–1d).
     """
     params, command, guideway = _unpack(args)
     y = _check_y(y)

@@ -1,6 +1,6 @@
 r"""Geometry and forces of the six-dof vehicle: the point layout, the guideway inputs under the
 points, every force of the model (Halbach EDS, LSM, secondary, wheels) and the bodies'
-accelerations (package docstring; GA eqs. 9–12, 21; PAPERS.md §1b–1d)."""
+accelerations (package docstring; GA eqs. 9–12, 21; docs/PAPERS.md §1b–1d)."""
 
 from __future__ import annotations
 
@@ -26,7 +26,7 @@ def point_positions(params: Params) -> dict:
     frame (order ``POINTS``), ``lsm`` (2, 3) front/rear LSM points, ``wheel`` (4, 3) wheels at
     the pad centres (order ``PADS``), ``secondary_frame`` and ``secondary_carbody`` (4, 3)
     corner attachments (corner order as ``PADS``). Source: the force points at 1/3 and 2/3 of
-    each pad are GA §5.3's (PAPERS.md §1d); the rest of the layout is assumed (module
+    each pad are GA §5.3's (docs/PAPERS.md §1d); the rest of the layout is assumed (module
     docstring)."""
     p = params
     frac = np.asarray(p.point_fractions)[_MAG_K]

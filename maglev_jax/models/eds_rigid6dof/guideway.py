@@ -1,5 +1,6 @@
 r"""The guideway under the six-dof vehicle: :class:`Guideway`, the left/right rail elevation and
-alignment profiles looked up at each force point (GA eq. 7's pad averaging; PAPERS.md §1b–1d)."""
+alignment profiles looked up at each force point (GA eq. 7's pad averaging; docs/PAPERS.md
+§1b–1d)."""
 
 from __future__ import annotations
 

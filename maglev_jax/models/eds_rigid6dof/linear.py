@@ -1,6 +1,6 @@
 r"""Equilibrium, stiffness, natural frequencies and the Jacobian linearisation of the six-dof
 vehicle in cruise, and its frequency responses to the rail profiles (package docstring; GA
-eqs. 9–10, 21 and GA eq. 1's transfer functions; PAPERS.md §1a–1d)."""
+eqs. 9–10, 21 and GA eq. 1's transfer functions; docs/PAPERS.md §1a–1d)."""
 
 from __future__ import annotations
 
@@ -77,7 +77,7 @@ def equilibrium(params: Params, v, x_start=0.0) -> jax.Array:
     exact for every parameter set of the model (the layout is symmetric fore–aft and left–right,
     thrust and drag act in the same plane): the accelerations vanish to rounding (tested).
     ``ValueError`` naming ``v`` for v ≤ 0 or where no gap in [0, 50 mm] carries the load.
-    Source: GA eqs. 9–10 solved for the gap (PAPERS.md §1b) and GA eq. 21's thrust.
+    Source: GA eqs. 9–10 solved for the gap (docs/PAPERS.md §1b) and GA eq. 21's thrust.
     """
     _check_speed(v)
     return _closed_form_equilibrium(params, v, x_start)[0]
@@ -88,7 +88,7 @@ def magnetic_heave_stiffness(params: Params, v) -> jax.Array:
     k_m = −∂F_lift/∂gap of the whole-vehicle Halbach law at the equilibrium gap (the LSM lift
     does not depend on the gap; the wheels are clear). The six-dof model's frame heave stiffness
     is exactly this sum over the eight points; it is the k1 of the matched two-dof model.
-    Source: the gap derivative of GA eqs. 9–10 (PAPERS.md §1b), by JAX autodiff."""
+    Source: the gap derivative of GA eqs. 9–10 (docs/PAPERS.md §1b), by JAX autodiff."""
     _check_speed(v)
     return _closed_form_equilibrium(params, v)[1]
 
@@ -201,7 +201,7 @@ def linearize(params: Params, v) -> lti.StateSpace:
     The elevation *rates* enter only the wheel damper, which is 18 mm clear in cruise (its
     gradient < 1e-70): they are left out. The surge position is absolute (x_des = V t): the
     linear model describes deviations from the steady cruise. Source: first-order Taylor
-    (Jacobian) expansion of the model of PAPERS.md §1d (module docstring).
+    (Jacobian) expansion of the model of docs/PAPERS.md §1d (module docstring).
     """
     y0 = equilibrium(params, v)
     A, B, C, D = _jacobians(params, y0, drives.ConstantSpeed(v))
@@ -252,7 +252,7 @@ def rail_responses(params: Params, v, omega, outputs=LINEAR_OUTPUTS) -> jax.Arra
     :meth:`Guideway.seen_by_pads`. Symmetric excitation (one profile under both rails): add the
     first two columns. ``omega`` ω [rad/s], ``v`` [m/s]; entries in [output unit/m] (e.g.
     [(m/s²)/m] for ``cabin_vert_acc``). Source: the Fourier shift theorem on :func:`linearize`'s
-    point inputs (GA eq. 1's transfer-function approach, PAPERS.md §1a).
+    point inputs (GA eq. 1's transfer-function approach, docs/PAPERS.md §1a).
     """
     _check_speed(v)
     sys = linearize(params, v).select(outputs=outputs)

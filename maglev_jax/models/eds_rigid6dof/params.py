@@ -1,6 +1,6 @@
 r"""Parameters of the six-dof GA vehicle (:class:`Params`, its preset), the state layout and the
 names of its points and inputs (the package docstring, :mod:`maglev_jax.models.eds_rigid6dof`,
-gives the model; GA §5.3–5.4, PAPERS.md §1b–1d)."""
+gives the model; GA §5.3–5.4, docs/PAPERS.md §1b–1d)."""
 
 from __future__ import annotations
 
@@ -49,14 +49,15 @@ _BASES = ("frame", "carbody")
 def box_inertia(mass, length, width, height):
     r"""Principal inertias (I_xx, I_yy, I_zz) [kg·m²] of a uniform box of ``mass`` [kg] and
     edges ``length`` (x), ``width`` (y), ``height`` (z) [m]: I_xx = m(w² + h²)/12, etc. Source:
-    assumed — GA gives no inertias (PAPERS.md §1d); the uniform cuboid is our choice."""
+    assumed — GA gives no inertias (docs/PAPERS.md §1d); the uniform cuboid is our choice."""
     m, a, b, c = mass, length, width, height
     return np.array([m * (b**2 + c**2), m * (a**2 + c**2), m * (a**2 + b**2)]) / 12.0
 
 
 class Params(ParamModule):
-    r"""Parameters of the six-dof vehicle (GA §5.3–5.4, PAPERS.md §1d; assumed values in the module
-    docstring and README design notes "Six-dof bodies"), SI units. Float fields are arrays
+    r"""Parameters of the six-dof vehicle (GA §5.3–5.4, docs/PAPERS.md §1d; assumed values in the
+    module
+    docstring and docs/design-notes.md "Six-dof bodies"), SI units. Float fields are arrays
     (differentiable); ``point_fractions`` is static structure. Concrete values are validated
     (``ValueError`` naming the field), including the pad layout against the vehicle's size."""
 
@@ -115,7 +116,8 @@ class Params(ParamModule):
     gravity: jax.Array = eqx.field(converter=as_float)
     """g [m/s²]."""
     halbach: halbach.HalbachParams
-    """Nested structure: the Halbach force law, whole-vehicle footprint (PAPERS.md §1b; units on
+    """Nested structure: the Halbach force law, whole-vehicle footprint (docs/PAPERS.md §1b; units
+    on
     its fields); each point takes 1/8."""
     point_fractions: tuple[float, float] = eqx.field(static=True, default=(1 / 3, 2 / 3))
     """Positions of the two force points along each pad, from its front end, as fractions of the

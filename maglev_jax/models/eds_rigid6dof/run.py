@@ -1,6 +1,6 @@
 r"""Runs of the six-dof vehicle: :func:`initial_state` and :func:`run` (cruise over a rough
 guideway, or the GA take-off), :func:`start_on`, :func:`rest_on_wheels` (package docstring;
-docs/contract.md; GA §5.3–5.4, PAPERS.md §1d)."""
+docs/contract.md; GA §5.3–5.4, docs/PAPERS.md §1d)."""
 
 from __future__ import annotations
 
@@ -126,7 +126,7 @@ def run(params: Params, drive, excitation=None, *, t1=None, n_save: int = 801, d
         **simulate_kwargs):  # fmt: skip
     r"""Simulate the six-dof vehicle along ``drive`` over the guideway ``excitation`` (a
     :class:`Guideway` or ``None``: level) from :func:`initial_state` (``simulate`` with
-    :func:`vector_field`, :func:`outputs`; GA §5.3–5.4, PAPERS.md §1d).
+    :func:`vector_field`, :func:`outputs`; GA §5.3–5.4, docs/PAPERS.md §1d).
 
     - A cruise (``drives.ConstantSpeed`` at V > 0) starts at the equilibrium riding the local
       level of the guideway at ``drive.start`` (:func:`start_on` gives the first start on the
