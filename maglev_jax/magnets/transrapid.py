@@ -64,7 +64,7 @@ Construction: the six integrands are sampled on a fine grid (``table_dx / refine
 integrated from the front by the cumulative trapezoidal rule (error below 1e-9 of the nominal
 force for the defaults), normalised by the same rule's ∫q₀; the tables keep every ``refine``-th
 value on the grid of spacing ``table_dx`` (1 mm). :func:`joint_share` interpolates them with the
-C¹ cubic Hermite interpolant of :func:`maglev_jax.guideway.profiles.hermite_lookup`
+C¹ cubic Hermite interpolant of ``maglev_jax._interp.hermite_lookup``
 (central-difference tangents, computed once), differentiable in the positions; its error is
 below 1e-6 of the nominal force for the defaults (tests check it against direct quadrature of
 q).

@@ -44,7 +44,6 @@ the profile or a ``dt`` that aliases never comes back as a held, finite excitati
 documented there).
 """
 
-from maglev_jax._interp import hermite_lookup, hermite_tangents
 
 # _sample (redundant alias): the unchecked sampling kernel, which tests/test_runtime_errors.py
 # compares Profile.sample against.
@@ -55,8 +54,6 @@ from .synthesis import random_walk_modules, synthesize
 __all__ = [
     "Profile",
     "Traverse",
-    "hermite_lookup",
-    "hermite_tangents",
     "random_walk_modules",
     "synthesize",
 ]

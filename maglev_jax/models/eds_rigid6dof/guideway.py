@@ -7,7 +7,8 @@ from __future__ import annotations
 import equinox as eqx
 import numpy as np
 
-from ...guideway.profiles import Profile, hermite_lookup, hermite_tangents
+from ..._interp import hermite_lookup, hermite_tangents
+from ...guideway.profiles import Profile
 from .params import Params
 
 __all__ = ["Guideway"]
