@@ -163,3 +163,16 @@ def runtime_positive(
         return x
     bad = ~jnp.isfinite(x) | ((x < 0) if allow_zero else (x <= 0))
     return runtime_check(x, bad, positive_message(name, allow_zero=allow_zero, unit=unit))
+
+
+def concrete_scalar(name: str, x: Any, *, caller: str, unit: str = "") -> float:
+    """``x`` as a Python float after checking that it is concrete (``TypeError`` for a tracer:
+    ``caller`` returns a Python value), a single value (``ValueError`` naming its shape) and
+    finite, >= 0 (``ValueError``; ``unit`` in the message). Units: whatever ``x`` carries."""
+    if not is_concrete(x):
+        raise TypeError(f"{name} must be a concrete number ({caller} returns a str); got a tracer")
+    if np.size(x) != 1:
+        raise ValueError(f"{name} must be a single value; got shape {np.shape(x)}")
+    check_positive(name, x, allow_zero=True, unit=unit)
+    return float(np.asarray(x).reshape(()))
+

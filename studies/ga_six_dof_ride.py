@@ -92,14 +92,7 @@ def frequency_domain(params, f_hz):
     lead = np.exp(1j * np.asarray(omega)[None, :] * xs[:, None] / SPEED) / 8.0
     left, right = np.array([0, 1, 4, 5]), np.array([2, 3, 6, 7])
     g_eq = (np.abs(lead[left].sum(0)) ** 2 + np.abs(lead[right].sum(0)) ** 2) * np.asarray(g_rail)
-    matched = heave2dof.Params(
-        m1=params.m_frame,
-        m2=params.m_carbody,
-        k1=six.magnetic_heave_stiffness(params, SPEED),
-        c1=0.0,
-        k2=4 * params.k_secondary[2],
-        c2=4 * params.c_secondary[2],
-    )
+    matched = heave2dof.Params(**six.matched_heave(params, SPEED))
     H2 = heave2dof.freqresp_guideway(matched, omega, outputs=("carbody_acc",))[0, 0]
     psd_2dof = np.abs(np.asarray(H2)) ** 2 * g_eq
 

@@ -230,23 +230,12 @@ def plot(r, s, path):
 
     def draw_iso(ax, which=("1h", "8h")):
         for T, shade in (("1h", "0.15"), ("8h", "0.55")):
-            if T in which:
-                ax.loglog(
-                    c,
-                    iso[f"reduced_comfort_{T}"],
-                    color=shade,
-                    ls="--",
-                    lw=1.3,
-                    label=f"ISO 2631 reduced comfort {T[:-1]} h",
-                )
-                ax.loglog(
-                    c,
-                    iso[f"fdp_{T}"],
-                    color=shade,
-                    ls=":",
-                    lw=1.3,
-                    label=f"ISO 2631 fatigue-decreased proficiency {T[:-1]} h",
-                )
+            if T not in which:
+                continue
+            for key, ls, what in (("reduced_comfort", "--", "reduced comfort"),
+                                  ("fdp", ":", "fatigue-decreased proficiency")):  # fmt: skip
+                ax.loglog(c, iso[f"{key}_{T}"], color=shade, ls=ls, lw=1.3,
+                          label=f"ISO 2631 {what} {T[:-1]} h")  # fmt: skip
 
     fig, axes = plt.subplots(1, 3, figsize=(17, 6.6))
     ax = axes[0]

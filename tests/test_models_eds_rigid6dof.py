@@ -21,14 +21,7 @@ P = m.Params.ga_urban_maglev()
 def matched_two_dof(p, v):
     """The two-dof heave model with the six-dof's masses, secondary and linearised magnetic
     heave stiffness (no magnetic damping in either)."""
-    return heave2dof.Params(
-        m1=p.m_frame,
-        m2=p.m_carbody,
-        k1=m.magnetic_heave_stiffness(p, v),
-        c1=0.0,
-        k2=4 * p.k_secondary[2],
-        c2=4 * p.c_secondary[2],
-    )
+    return heave2dof.Params(**m.matched_heave(p, v))
 
 
 def point_x(p):

@@ -121,15 +121,19 @@ def test_bounds_hold_for_every_evaluated_point(bounds, start, target, expected):
     assert np.all(np.abs(pts[:, 1]) <= 1.0)
 
 
-def test_constrained_quadratic_matches_kkt_solution():
-    # min (x-3)^2 + (y-2)^2  s.t. x + y <= 2:  x = 1.5, y = 0.5, lambda = 3 (KKT by hand)
-    res = tune.minimize(
+def constrained_quadratic():
+    """min (x-3)^2 + (y-2)^2  s.t. x + y <= 2: x = 1.5, y = 0.5, lambda = 3 (KKT by hand)."""
+    return tune.minimize(
         lambda p: (p.x - 3.0) ** 2 + (p.y - 2.0) ** 2,
         Design(0.0, 0.0),
         free=FREE_XY,
         constraints=lambda p: p.x + p.y - 2.0,
         progress=False,
     )
+
+
+def test_constrained_quadratic_matches_kkt_solution():
+    res = constrained_quadratic()
     assert res.converged, res.reason
     np.testing.assert_allclose([res.params.x, res.params.y], [1.5, 0.5], atol=1e-5)
     assert res.loss == pytest.approx(4.5, abs=1e-5)
@@ -306,13 +310,7 @@ def test_progress_bar(capsys):
 
 
 def test_plot_returns_figure():
-    res = tune.minimize(
-        lambda p: (p.x - 3.0) ** 2 + (p.y - 2.0) ** 2,
-        Design(0.0, 0.0),
-        free=FREE_XY,
-        constraints=lambda p: p.x + p.y - 2.0,
-        progress=False,
-    )
+    res = constrained_quadratic()
     fig = res.plot()
     axes = fig.get_axes()
     assert len(axes) == 2 and axes[0].get_yscale() == "log"

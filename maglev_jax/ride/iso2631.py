@@ -21,7 +21,7 @@ from typing import Any, NamedTuple
 import jax.numpy as jnp
 import numpy as np
 
-from .._checks import check_choice, check_positive, check_range, is_concrete
+from .._checks import check_choice, check_positive, check_range, concrete_scalar, is_concrete
 
 __all__ = [
     "WEIGHTINGS",
@@ -323,12 +323,7 @@ def comfort_label(a_w: float) -> str:
     Returns:
         the phrase (a ``str``, no physical units).
     """
-    if not is_concrete(a_w):
-        raise TypeError("a_w must be a concrete number (comfort_label returns a str); got a tracer")
-    if np.size(a_w) != 1:
-        raise ValueError(f"a_w must be a single value; got shape {np.shape(a_w)}")
-    check_positive("a_w", a_w, allow_zero=True, unit="m/s²")
-    value = float(np.asarray(a_w).reshape(()))
+    value = concrete_scalar("a_w", a_w, caller="comfort_label", unit="m/s²")
     for upper, phrase in COMFORT_SCALE:
         if value < upper:
             return phrase

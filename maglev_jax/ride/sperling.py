@@ -18,9 +18,8 @@ from __future__ import annotations
 from typing import Any
 
 import jax.numpy as jnp
-import numpy as np
 
-from .._checks import check_choice, check_positive, is_concrete
+from .._checks import check_choice, check_positive, concrete_scalar
 from .iso2631 import check_psd_grid_hz
 
 __all__ = ["RATING_SCALE", "weighting", "wz", "rating_label"]
@@ -107,12 +106,7 @@ def rating_label(wz: float) -> str:
     Returns:
         the phrase (a ``str``, no physical units).
     """
-    if not is_concrete(wz):
-        raise TypeError("wz must be a concrete number (rating_label returns a str); got a tracer")
-    if np.size(wz) != 1:
-        raise ValueError(f"wz must be a single value; got shape {np.shape(wz)}")
-    check_positive("wz", wz, allow_zero=True)
-    value = float(np.asarray(wz).reshape(()))
+    value = concrete_scalar("wz", wz, caller="rating_label")
     for upper, phrase in RATING_SCALE:
         if value <= upper:
             return phrase

@@ -18,6 +18,7 @@ from .params import _LEFT, _RIGHT, INPUTS, POINTS, STATES, Params
 __all__ = [
     "equilibrium",
     "magnetic_heave_stiffness",
+    "matched_heave",
     "secondary_frequencies",
     "linearize",
     "cruise_poles",
@@ -91,6 +92,24 @@ def magnetic_heave_stiffness(params: Params, v) -> jax.Array:
     Source: the gap derivative of GA eqs. 9–10 (docs/PAPERS.md §1b), by JAX autodiff."""
     _check_speed(v)
     return _closed_form_equilibrium(params, v)[1]
+
+
+def matched_heave(params: Params, v) -> dict:
+    r"""The two-dof heave model matched to the six-dof vehicle at speed ``v`` [m/s], as the
+    field values of ``models.heave2dof.Params``: the frame mass m1 [kg], the car body m2 [kg],
+    the linearised magnetic heave stiffness k1 = :func:`magnetic_heave_stiffness` [N/m] with no
+    magnetic damping (c1 = 0 N·s/m), and the four corners' vertical secondary, k2 = 4 k_z [N/m],
+    c2 = 4 c_z [N·s/m] (``heave2dof.Params(**matched_heave(p, v))``; a model never imports
+    another, so this returns the values). Source: GA §5.3 (the six-dof vehicle against the
+    two-dof of GA eq. 8, docs/PAPERS.md §1d)."""
+    return {
+        "m1": params.m_frame,
+        "m2": params.m_carbody,
+        "k1": magnetic_heave_stiffness(params, v),
+        "c1": jnp.zeros_like(params.m_frame),
+        "k2": 4 * params.k_secondary[2],
+        "c2": 4 * params.c_secondary[2],
+    }
 
 
 @jax.jit
