@@ -241,3 +241,29 @@ def test_checker_fails_on_a_module_off_the_contract(changes):
     check_model(_fake(), example)  # the unchanged copy passes
     with pytest.raises(AssertionError):
         check_model(_fake(**changes), example)
+
+
+class _Rail(eqx.Module):
+    """A rail at height ``r`` [m] rising at ``rate`` [m/s]: an excitation callable t -> (r, ṙ)."""
+
+    r: jax.Array
+    rate: jax.Array
+
+    def __call__(self, t):
+        return self.r, self.rate
+
+
+def test_linearize_takes_the_contract_args_by_path():
+    # lti.linearize on a model's own vector field and args, its inputs named by their path into
+    # drives.Args, gives the model's state-space form (heave2dof with its linear primary)
+    hv = maglev_jax.models.heave2dof
+    p = hv.Params.ga_urban_maglev("half")
+    args = drives.Args(p, drives.ConstantSpeed(20.0), _Rail(jnp.asarray(0.0), jnp.asarray(0.0)))
+    lin = lti.linearize(hv.vector_field, jnp.zeros(4), args,
+                        inputs=("excitation.r", "excitation.rate"))  # fmt: skip
+    ref = hv.state_space(p)
+    assert lin.inputs == ("excitation.r", "excitation.rate")
+    np.testing.assert_allclose(lin.A, ref.A, rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(lin.B, ref.B, rtol=1e-12, atol=1e-9)
+    with pytest.raises(ValueError, match="excitation.height"):
+        lti.linearize(hv.vector_field, jnp.zeros(4), args, inputs=("excitation.height",))
