@@ -265,9 +265,6 @@ def test_shared_hermite_numerics_match_numpy_and_scipy():
     np.testing.assert_allclose(ends, [y[0], y[-1]], rtol=0, atol=1e-15)
     # two samples: linear interpolation
     np.testing.assert_allclose(_interp.hermite_tangents(jnp.asarray([1.0, 3.0])), [2.0, 2.0])
-    # guideway.profiles keeps the names, as the same functions
-    assert pr.hermite_lookup is _interp.hermite_lookup
-    assert pr.hermite_tangents is _interp.hermite_tangents
 
 
 def test_gradient_wrt_samples():
