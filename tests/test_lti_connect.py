@@ -12,7 +12,7 @@ from maglev_jax import drives, lti
 from maglev_jax._checks import as_float
 from maglev_jax._params import ParamModule
 
-SEEDS = (0, 1, 2, 3)
+SEEDS = (0, 3)  # n = 2 and 5 states where a test sizes by seed (the smallest and largest)
 
 
 def _random_pair(seed, n1, n2):

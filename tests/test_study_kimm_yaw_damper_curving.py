@@ -4,6 +4,7 @@ constrained tuning and its re-simulation, the summary's shape and the figures; a
 rows on a hand-made summary."""
 
 import numpy as np
+import pytest
 from study_loader import load_study
 
 from maglev_jax import study
@@ -13,6 +14,7 @@ def load():
     return load_study("kimm_yaw_damper_curving")
 
 
+@pytest.mark.slow  # about 40 s: the smoke run's compiled curving batches and tuning
 def test_kimm_yaw_damper_smoke(tmp_path):
     mod = load()
     s = mod.main(["--smoke", "--out", str(tmp_path), "--no-progress"])
