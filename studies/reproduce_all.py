@@ -33,7 +33,7 @@ Each row declares its kind, and only one kind is counted:
 
 Usage::
 
-    python studies/reproduce_all.py                 # everything (about 13 min on 2 cores)
+    python studies/reproduce_all.py                 # everything (about 10 min on 2 cores)
     python studies/reproduce_all.py --only nagai_active_suspension ems_switch_resonance
     python studies/reproduce_all.py --smoke         # every study in smoke mode (for tests)
     python studies/reproduce_all.py --report-only   # rebuild the report from existing results
