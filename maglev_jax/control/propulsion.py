@@ -5,9 +5,8 @@ Urban Maglev's linear synchronous motor (GA eq. 21; docs/PAPERS.md §1c). Used b
 
 from __future__ import annotations
 
-import jax.numpy as jnp
-
 from .._checks import check_positive
+from ..drives import TakeOff
 
 __all__ = ["commanded_motion", "lsm_thrust"]
 
@@ -22,12 +21,7 @@ def commanded_motion(t, accel=1.0, v_cruise=9.0):
     """
     check_positive("accel", accel, unit="m/s²")
     check_positive("v_cruise", v_cruise, unit="m/s")
-    t = jnp.maximum(jnp.asarray(t), 0.0)
-    t_c = v_cruise / accel
-    tau = jnp.minimum(t, t_c)
-    v_des = accel * tau
-    x_des = 0.5 * accel * tau**2 + v_cruise * (t - tau)
-    return x_des, v_des
+    return TakeOff(accel=accel, v_cruise=v_cruise)(t)  # the one implementation: drives.TakeOff
 
 
 def lsm_thrust(x, v, x_des, v_des, a=0.5e6, b=0.0):
