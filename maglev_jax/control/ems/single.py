@@ -137,20 +137,12 @@ def vector_field(t, y, args: drives.Args) -> jax.Array:
     :func:`initial_state`.
 
     Linearising. On a constant rail its ``jax.jacfwd`` linearisation at :func:`initial_state` is
-    :func:`single_magnet_loop`'s closed loop. ``lti.linearize`` takes its inputs from fields of
-    ``args``; put the rail and the force in one small Module and wrap the vector field::
+    :func:`single_magnet_loop`'s closed loop. ``lti.linearize`` names its inputs by their paths
+    into ``args``, so a constant rail and the force are inputs as they stand::
 
-        class RailForce(eqx.Module):
-            rail: jax.Array
-            force: jax.Array
-
-        def f(t, y, u):
-            return vector_field(t, y, Args(SingleMagnet(magnet, ctrl, mass, force=u.force),
-                                           Standing(), u.rail))
-
-        lti.linearize(f, y0, RailForce(0.0, 0.0), inputs=("rail", "force"), outputs=...)
-
-    (with ``outputs`` wrapped the same way; tests/test_control_ems.py does this).
+        args = drives.Args(SingleMagnet(magnet, ctrl, mass), drives.Standing(), 0.0)
+        lti.linearize(vector_field, initial_state(args.params, args.drive, 0.0), args,
+                      inputs=("excitation", "params.force"), outputs=outputs)
     """
     block, gap, _, acc = _signals(t, y, args)
     return jnp.concatenate([jnp.stack([y[1], acc]), block.rhs(y[2:], gap, acc)])
