@@ -45,6 +45,8 @@ from typing import Any
 
 import numpy as np
 
+from .sweep._args import _jsonable
+
 __all__ = [
     "REPRODUCED", "CALIBRATED", "OWN_CHECK", "REPORTED", "KINDS", "KIND_MEANING",
     "Row", "rel", "within", "near", "holds", "check", "ours_only", "tally", "fmt",
@@ -321,26 +323,9 @@ class Study:
 def to_json(x: Any) -> Any:
     """``x`` with numpy/JAX arrays and scalars turned into Python lists and numbers and Paths
     into strings, recursively through dicts, lists and tuples (NaN stays NaN, as ``json``
-    writes it); values keep their units.
-    No physical units."""
-    if isinstance(x, dict):
-        return {str(k): to_json(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [to_json(v) for v in x]
-    if isinstance(x, Path):
-        return str(x)
-    if isinstance(x, (bool, str)) or x is None:
-        return x
-    if isinstance(x, (int, np.integer)):
-        return int(x)
-    if hasattr(x, "shape") or isinstance(x, (float, np.floating)):
-        a = np.asarray(x)
-        if a.dtype == bool:
-            return a.tolist()
-        if a.ndim == 0:
-            return a.item()
-        return [to_json(v) for v in a]
-    return x
+    writes it); values keep their units. Anything else is a ``TypeError`` naming where in the
+    summary it sits. The same conversion as ``sweep``'s metadata. No physical units."""
+    return _jsonable(x, "summary")
 
 
 def _parser(study: Study, doc: str | None, add_arguments) -> argparse.ArgumentParser:
