@@ -1,5 +1,5 @@
 r"""The shared frame of a study: its command line, float64, timing, ``summary.json``, a
-finite-difference check of autodiff gradients, and the headline rows a report shows.
+central difference to check autodiff gradients against, and the headline rows a report shows.
 
 A study is a script under ``studies/`` (or a user's own) that declares itself and its rows
 beside the code that computes them::
@@ -50,7 +50,7 @@ from .sweep._args import _jsonable
 __all__ = [
     "REPRODUCED", "CALIBRATED", "OWN_CHECK", "REPORTED", "KINDS", "KIND_MEANING",
     "Row", "rel", "within", "near", "holds", "check", "ours_only", "tally", "fmt",
-    "pearson", "monotonic", "Study", "main", "to_json", "central_difference", "gradient_check",
+    "pearson", "monotonic", "Study", "main", "to_json", "central_difference",
 ]  # fmt: skip
 
 #: An independent prediction of the paper's number or statement: counted in the headline.
@@ -254,39 +254,6 @@ def central_difference(f: Callable[[float], Any], x: float, rel_step: float = 1e
     h = rel_step * max(abs(float(x)), 1.0)
     up, down = np.asarray(f(float(x) + h)), np.asarray(f(float(x) - h))
     return (up - down) / (2 * h)
-
-
-def gradient_check(
-    loss: Callable[[Any], Any],
-    params: Any,
-    paths: Sequence[str],
-    *,
-    rel_step: float = 1e-6,
-    grad: Any = None,
-) -> dict:
-    r"""Autodiff against central finite differences for a scalar ``loss(params)``, one entry
-    per dotted ``path`` into ``params`` (``"k_air_y"``, ``"magnet.w_m"``).
-
-    ``grad`` is the autodiff gradient if already computed (a pytree like ``params``), else
-    ``jax.grad(loss)(params)``. Returns ``{path: {"autodiff", "central_fd", "rel_error"}}`` with
-    rel_error = |ad − fd| / max(|fd|, tiny) [-]. Replaces leaves with ``equinox.tree_at``, so
-    the loss must accept unvalidated parameters (it does under ``jax.grad`` anyway).
-    Source: the report conventions of docs/design-notes.md ("The main job").
-    """
-    import jax
-
-    from ._paths import get_path, set_paths
-
-    g = jax.grad(loss)(params) if grad is None else grad
-    out = {}
-    for path in paths:
-        x0 = float(get_path(params, path))
-        fd = float(central_difference(lambda x, p=path: loss(set_paths(params, {p: x})), x0,
-                                      rel_step))  # fmt: skip
-        ad = float(get_path(g, path))
-        out[path] = {"autodiff": ad, "central_fd": fd,
-                     "rel_error": abs(ad - fd) / max(abs(fd), 1e-300)}  # fmt: skip
-    return out
 
 
 # ---------------------------------------------------------------------------------------------
