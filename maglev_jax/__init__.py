@@ -21,6 +21,7 @@ from . import (
     simulate,
     sweep,
     tune,
+    vehicles,
 )
 from .lti import StateSpace, freqresp
 
@@ -37,6 +38,7 @@ __all__ = [
     "simulate",
     "sweep",
     "tune",
+    "vehicles",
     "StateSpace",
     "freqresp",
     "enable_x64",

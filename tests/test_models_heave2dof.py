@@ -57,16 +57,24 @@ def test_matches_python_control_of_same_matrices():
     np.testing.assert_allclose(lti.freqresp(sys, OMEGA), ref, rtol=1e-10, atol=1e-16)
 
 
-def test_dc_gain_and_peaks():
-    p = heave2dof.Params.ga_urban_maglev()
+@pytest.mark.parametrize("k1", ["force_law", "eq8"])
+def test_dc_gain_and_peaks(k1):
+    p = heave2dof.Params.ga_urban_maglev(k1=k1)
     H = heave2dof.freqresp_guideway(p, np.array([1e-6]), outputs=("carbody_disp", "gap"))
     np.testing.assert_allclose(abs(H[0, 0, 0]), 1.0, rtol=1e-9)
     np.testing.assert_allclose(abs(H[1, 0, 0]), 0.0, atol=1e-9)
-    # undamped modal frequencies of the 2x2 (M, K) pair, independently by numpy
+    # undamped modal frequencies of the 2x2 (M, K) pair, independently by numpy, against the
+    # poles of the model's state space with its dampings removed
     K = np.array([[p.k1 + p.k2, -p.k2], [-p.k2, p.k2]], dtype=float)
     M = np.diag([float(p.m1), float(p.m2)])
     f_modes = np.sqrt(np.sort(np.linalg.eigvals(np.linalg.solve(M, K)).real)) / (2 * np.pi)
-    np.testing.assert_allclose(f_modes, [0.80, 11.9], rtol=0.02)
+    undamped = p.replace(c1=0.0, c2=0.0)
+    lam = np.asarray(lti.poles(heave2dof.state_space(undamped)))
+    np.testing.assert_allclose(np.sort(lam.imag[lam.imag > 0]) / (2 * np.pi), f_modes, rtol=1e-9)
+    # the secondary is the paper's "~1 Hz" on the half-full sprung mass (GA §3.3-3.4); the
+    # primary is the paper's "~11 Hz" only with eq. 8's printed k1 (the force law gives ~8 Hz)
+    assert 0.9 < f_modes[0] < 1.1
+    assert (10.5 < f_modes[1] < 12.5) if k1 == "eq8" else (7.0 < f_modes[1] < 9.5)
 
 
 def test_lsim_sinusoid_reaches_freqresp_steady_state():

@@ -127,6 +127,7 @@ from .._checks import (
     is_concrete,
 )
 from .._params import ParamModule
+from ..constants import STANDARD_GRAVITY
 
 __all__ = [
     "HalbachParams",
@@ -134,6 +135,13 @@ __all__ = [
     "drag",
     "track_offset",
     "equilibrium_gap",
+    "equilibrium_gap_unchecked",
+    "LSMLift",
+    "lsm_attraction",
+    "lsm_rest_gap",
+    "levitation_lift",
+    "levitated_gap",
+    "levitation_stiffness",
     "lsm_lateral",
     "lsm_lift",
     "LSM_LATERAL_COEFFS",
@@ -360,6 +368,14 @@ def equilibrium_gap(params: HalbachParams, v, load) -> jax.Array:
                 f"load must lie between the lift at gap = gap_max and at gap = 0 for this speed, "
                 f"[{_fmt(lo)}, {_fmt(hi)}] N; got {_fmt(load)} N"
             )
+    return equilibrium_gap_unchecked(p, v, load)
+
+
+def equilibrium_gap_unchecked(params: HalbachParams, v, load) -> jax.Array:
+    """:func:`equilibrium_gap` without its concrete-value checks [m] (for use inside solvers and
+    iterations: out of range where infeasible, NaN at v = 0). Source: GA eqs. 9–10 solved for
+    the gap (docs/PAPERS.md §1b)."""
+    p, v, load = params, as_float(v), as_float(load)
     k, d = p.k, p.d_tr
     s_lift, _ = _speed_factors(p, v)
     at_rest = s_lift == 0
@@ -373,6 +389,159 @@ def equilibrium_gap(params: HalbachParams, v, load) -> jax.Array:
     u = jnp.where(positive, u_pos, u_neg)
     gap = p.h - d - jnp.log(u) / (2 * k)
     return jnp.where(at_rest, jnp.nan, gap)
+
+
+# --------------------------------------------------------------------------------------------
+# LSM attraction against the gap (GA §2: 20 % of the weight at rest, 40 % at 25 mm)
+# --------------------------------------------------------------------------------------------
+
+
+class LSMLift(ParamModule):
+    r"""The LSM's upward attraction against the levitation gap (GA §2; docs/design-notes.md
+    "One GA vehicle"), at zero lateral offset:
+
+    .. math:: F_\mathrm{LSM}(\mathrm{gap}) = F_n\,e^{\kappa(\mathrm{gap} - g_n)}
+
+    The LSM's iron teeth sit on the guideway *above* the vehicle's LSM Halbach arrays (the
+    salient poles), so as the vehicle rises (the upper clearance ``gap`` grows) the poles close
+    on the iron and the attraction grows: a negative heave stiffness κ·F_LSM. GA §2: the
+    attraction "amounts to 20 % when the vehicle is at rest and 40 % when the vehicle is
+    levitated to the nominal 25-mm air gap". Our law: an exponential with the decay of a
+    Halbach array's force on iron, κ = 2k = 4π/λ (the field falls as e^{−k d}, the force as B²),
+    with λ = 0.4 m the GA wavelength (the LSM poles are the same arrays): κ = 31.4 1/m. The 40 %
+    at g_n = 25 mm fixes F_n; the 20 % at rest then fixes the rest gap,
+    g_n − ln 2/κ = 2.94 mm (:func:`lsm_rest_gap`), the clearance on the landing wheels — not
+    a further assumption. ``decay = 0`` is a gap-independent attraction (the earlier reading:
+    40 % at every gap). The shares are of the full vehicle's weight (16 500 kg, GA §2), the
+    attraction being a property of the geometry, not of the payload.
+
+    Concrete values are validated (``ValueError`` naming the field): F_n > 0, g_n in
+    [0, 50 mm], κ ≥ 0.
+    """
+
+    force_nominal: jax.Array = eqx.field(converter=as_float)
+    """Attraction at the nominal gap [N] (GA: 40 % of 16 500 kg·g = 64.7 kN)."""
+    gap_nominal: jax.Array = eqx.field(converter=as_float)
+    """Nominal upper air clearance [m] (GA: 25 mm)."""
+    decay: jax.Array = eqx.field(converter=as_float)
+    """Growth rate κ of the attraction with the gap [1/m] (2k = 4π/λ = 31.4 for GA; 0: constant)."""
+
+    def __check_init__(self):
+        check_positive("force_nominal", self.force_nominal, unit="N")
+        check_range("gap_nominal", self.gap_nominal, 0.0, 0.05, unit="m")
+        check_positive("decay", self.decay, allow_zero=True, unit="1/m")
+
+    @classmethod
+    def ga_urban_maglev(cls, law: str = "gap", *, share: float = 0.4, mass: float = 16500.0,
+                        gravity: float = STANDARD_GRAVITY, **overrides) -> LSMLift:  # fmt: skip
+        """The GA LSM attraction (GA §2): ``share`` (40 %) of ``mass``·``gravity`` (the full
+        16 500 kg vehicle) at 25 mm; ``law="gap"`` (default) grows as e^{2k·gap} (κ = 4π/0.4 m),
+        ``law="constant"`` is the same force at every gap (κ = 0). Keyword overrides replace
+        fields."""
+        check_choice("law", law, ("gap", "constant"))
+        decay = 4 * math.pi / 0.4 if law == "gap" else 0.0
+        values = dict(force_nominal=share * mass * gravity, gap_nominal=0.025, decay=decay)
+        return cls(**{**values, **overrides})
+
+
+def lsm_attraction(lsm: LSMLift, gap) -> jax.Array:
+    r"""The LSM's upward attraction at the upper air clearance ``gap`` [m], zero lateral offset
+    [N]: F_n e^{κ(gap − g_n)} (:class:`LSMLift`; GA §2). Add :func:`lsm_lift` for a lateral
+    offset. Not range-checked (it runs inside vector fields)."""
+    return lsm.force_nominal * jnp.exp(lsm.decay * (as_float(gap) - lsm.gap_nominal))
+
+
+def lsm_rest_gap(lsm: LSMLift, share: float = 0.2, weight=16500.0 * STANDARD_GRAVITY):
+    r"""The gap [m] at which the LSM attraction is ``share`` of ``weight`` [N]: g_n +
+    ln(share·W/F_n)/κ — for GA (20 % at rest, GA §2) 25 mm − ln 2/(4π/0.4 m) = 2.94 mm, the
+    clearance of the vehicle at rest on its landing wheels. ``ValueError`` for a constant
+    attraction (κ = 0), which has no such gap."""
+    if is_concrete(lsm.decay) and float(np.asarray(lsm.decay)) == 0.0:
+        raise ValueError("lsm_rest_gap: a constant LSM attraction (decay = 0) has no rest gap")
+    return lsm.gap_nominal + jnp.log(share * as_float(weight) / lsm.force_nominal) / lsm.decay
+
+
+def levitation_lift(params: HalbachParams, lsm: LSMLift, gap, v) -> jax.Array:
+    """Total upward levitation force [N]: the Halbach lift (:func:`lift`, GA eq. 9) plus the LSM
+    attraction (:func:`lsm_attraction`, GA §2) at the gap [m] and speed v [m/s]."""
+    return lift(params, gap, v) + lsm_attraction(lsm, gap)
+
+
+def _levitation_slope(params, lsm, gap, v):
+    return jax.grad(lambda g: levitation_lift(params, lsm, g, v))(gap)
+
+
+def _levitated_gap_raw(params, lsm, v, weight):
+    # fixed point g <- equilibrium_gap(W - F_LSM(g)) (a contraction: kappa F_LSM << k_Halbach),
+    # then Newton on the total lift; no checks (traced-safe)
+    def halbach_only(load):
+        return equilibrium_gap_unchecked(params, v, load)
+
+    g = halbach_only(weight - lsm_attraction(lsm, lsm.gap_nominal))
+    for _ in range(6):
+        g = halbach_only(weight - lsm_attraction(lsm, g))
+    for _ in range(3):
+        g = g - (levitation_lift(params, lsm, g, v) - weight) / _levitation_slope(params, lsm, g, v)
+    return g
+
+
+def levitated_gap(params: HalbachParams, lsm: LSMLift, v, weight) -> jax.Array:
+    r"""The upper air clearance [m] at which Halbach lift plus LSM attraction carry ``weight``
+    [N] at speed ``v`` [m/s]: :func:`levitation_lift` = W (GA eqs. 9–10 and GA §2's LSM
+    share; docs/design-notes.md "One GA vehicle").
+
+    Solved by a fixed-point iteration on :func:`equilibrium_gap` (the Halbach lift's closed form
+    for the load less the LSM's share: a contraction, the LSM's negative stiffness being a small
+    fraction of the Halbach stiffness) polished by Newton steps, to rounding. Differentiable in
+    every argument: the result is one Newton step from the (gradient-stopped) root, so its first
+    derivatives are the implicit-function ones, dg/dθ = −(∂T/∂θ − ∂W/∂θ)/(∂T/∂gap).
+
+    Concrete arguments are checked: ``ValueError`` naming ``v`` at v = 0 (no Halbach lift at
+    rest), naming ``weight`` where no gap in [0, 2(h − d_tr)] carries it, and naming ``lsm``
+    where the equilibrium is statically unstable (the LSM's negative stiffness exceeds the
+    Halbach stiffness). Traced arguments are not checked (the gap is then out of range or NaN).
+    """
+    v, weight = as_float(v), as_float(weight)
+    check_finite("v", v)
+    check_finite("weight", weight)
+    if is_concrete((params, lsm, v, weight)):
+        vv = np.asarray(v, dtype=float)
+        if np.any(vv == 0):
+            raise ValueError(f"v must be nonzero: the Halbach arrays give no lift at rest; got "
+                             f"{_fmt(v)}")  # fmt: skip
+        hi = np.asarray(levitation_lift(params, lsm, 0.0, v))
+        lo = np.asarray(levitation_lift(params, lsm, params.gap_max, v))
+        ww = np.asarray(weight, dtype=float)
+        if np.any(ww > hi) or np.any(ww < lo):
+            raise ValueError(
+                f"weight must lie between the levitation force at gap = gap_max and at gap = 0 "
+                f"for this speed, [{_fmt(lo)}, {_fmt(hi)}] N; got {_fmt(weight)} N"
+            )
+    g_star = jax.lax.stop_gradient(_levitated_gap_raw(params, lsm, v, weight))
+    slope = jax.lax.stop_gradient(_levitation_slope(params, lsm, g_star, v))
+    gap = g_star - (levitation_lift(params, lsm, g_star, v) - weight) / slope
+    if is_concrete(gap):
+        gg, ss = np.asarray(gap), np.asarray(slope)
+        if np.any(~np.isfinite(gg)) or np.any(gg < 0) or np.any(gg > float(params.gap_max)):
+            raise ValueError(f"weight: no levitated equilibrium in [0, gap_max] (got gap "
+                             f"{_fmt(gg)} m)")  # fmt: skip
+        if np.any(ss >= 0):
+            raise ValueError(
+                "lsm: the levitated equilibrium is statically unstable (the LSM attraction's "
+                "negative stiffness exceeds the Halbach stiffness)"
+            )
+    return gap
+
+
+def levitation_stiffness(params: HalbachParams, lsm: LSMLift, v, weight) -> jax.Array:
+    r"""Heave stiffness of the levitation at its equilibrium [N/m]: −∂(Halbach lift + LSM
+    attraction)/∂gap at :func:`levitated_gap` — the Halbach stiffness less the LSM's negative
+    stiffness κ·F_LSM. This is the GA primary spring k1 of the force law (GA §3.3: "derived from
+    the magnetic lift and change in gap"), without the series support and track stiffnesses the
+    paper adds but does not give (docs/design-notes.md "One GA vehicle"). By JAX autodiff;
+    arguments as :func:`levitated_gap`."""
+    gap = levitated_gap(params, lsm, v, weight)
+    return -_levitation_slope(params, lsm, gap, as_float(v))
 
 
 # --------------------------------------------------------------------------------------------

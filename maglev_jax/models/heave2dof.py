@@ -48,6 +48,7 @@ from .._checks import as_float, check_choice, check_finite, check_positive, is_c
 from .._params import ParamModule
 from ..guideway.profiles import Profile
 from ..simulate import Trajectory, simulate
+from ..vehicles import ga_urban_maglev as ga
 
 __all__ = [
     "Params",
@@ -72,11 +73,6 @@ KIND = "time_domain"
 STATES = ("magnet_disp", "carbody_disp", "magnet_vel", "carbody_vel")
 INPUTS = ("guideway", "guideway_rate")
 OUTPUTS = ("carbody_acc", "carbody_disp", "gap", "stroke")
-
-#: Car-body-side masses of the GA paper by load case [kg] (docs/PAPERS.md §1: 9 500 kg empty,
-#: 13 000 kg half full, 16 500 kg full).
-_GA_CARBODY_MASS = {"empty": 9500.0, "half": 13000.0, "full": 16500.0}
-
 
 class Params(ParamModule):
     r"""Parameters of the two-dof heave model (GA Urban Maglev eqs. 5, 8; docs/PAPERS.md §1a). Every
@@ -112,32 +108,34 @@ class Params(ParamModule):
             check_finite(name, getattr(self, name))
 
     @classmethod
-    def ga_urban_maglev(cls, load: str = "half", primary: str = "linear") -> Params:
-        r"""The GA Urban Maglev values (GA eq. 8, at 20 m/s).
+    def ga_urban_maglev(cls, load: str = "half", primary: str = "linear", *, speed=20.0,
+                        k1: str = "force_law") -> Params:  # fmt: skip
+        r"""The GA Urban Maglev vehicle (``vehicles.ga_urban_maglev``; GA eqs. 5, 8, §3.3, §5.3) at
+        ``speed`` [m/s] (default 20 m/s, GA Fig. 2) and ``load`` (``"empty"``, ``"half"`` — the
+        paper's case — or ``"full"``).
 
-        k1 = 2.728e7 N/m (velocity dependent in the paper; this is its 20 m/s value), c1 = 0
-        (the paper assumes no magnetic damping), k2 = 3.317e5 N/m, c2 = 2.8e4 N·s/m.
-        m2 = 13 000 kg (``load="half"``, the paper's case), 16 500 kg (``"full"``) or 9 500 kg
-        (``"empty"``) — the vehicle masses the paper quotes, used as the car-body side as the paper
-        does. m1 = 4 860 kg is assumed: the 1-D model does not state it; it is the six-dof model's
-        levitation-primary mass, and it places the peaks near the paper's (≈0.8 Hz and ≈11.9 Hz).
+        m1 = 4 860 kg (the levitation primary, GA §5.3), m2 = the sprung mass 4 640 / 8 140 /
+        11 640 kg (the vehicle's 9 500 / 13 000 / 16 500 kg less m1), k2 = eq. 8's 3.317e5 N/m
+        levelled to the load (∝ m2), c2 = 2.8e4 N·s/m, c1 = 0. ``k1="force_law"`` (default):
+        the primary stiffness of the Halbach lift plus the LSM attraction at the levitated gap
+        for this speed and load (1.27e7 N/m at 20 m/s, half full); ``k1="eq8"``: eq. 8's
+        printed 2.728e7 N/m (at 20 m/s; the two cannot both hold, docs/design-notes.md "One GA
+        vehicle"). ``speed`` may be traced (``vmap`` over speeds).
 
-        ``primary="cubic"`` adds the nonlinear primary of :func:`cubic_primary_coefficients`
-        (GA §3.3); ``"linear"`` (default) leaves k12 = k13 = 0.
+        ``primary="cubic"`` adds the nonlinear primary (GA §3.3): with the force law the cubic
+        Taylor polynomial of the levitation force about the equilibrium, with eq. 8's k1
+        :func:`cubic_primary_coefficients`; ``"linear"`` (default) leaves k12 = k13 = 0.
         """
-        check_choice("load", load, tuple(_GA_CARBODY_MASS))
+        check_choice("load", load, ga.LOADS)
         check_choice("primary", primary, ("linear", "cubic"))
-        k12, k13 = cubic_primary_coefficients(2.728e7) if primary == "cubic" else (0.0, 0.0)
-        return cls(
-            m1=4860.0,
-            m2=_GA_CARBODY_MASS[load],
-            k1=2.728e7,
-            c1=0.0,
-            k2=3.317e5,
-            c2=2.8e4,
-            k1_2=k12,
-            k1_3=k13,
-        )
+        check_choice("k1", k1, ("force_law", "eq8"))
+        if k1 == "force_law":
+            return cls(**ga.heave2dof_fields(load, speed, primary=primary))
+        fields = ga.heave2dof_fields(load, 20.0)
+        fields["k1"] = ga.EQ8_K1
+        if primary == "cubic":
+            fields["k1_2"], fields["k1_3"] = cubic_primary_coefficients(ga.EQ8_K1)
+        return cls(**fields)
 
 
 def state_space(params: Params) -> lti.StateSpace:
