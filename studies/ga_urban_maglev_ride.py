@@ -1,12 +1,24 @@
-r"""GA Urban Maglev ride quality (GA paper Fig. 2; docs/PAPERS.md §1a).
+r"""GA Urban Maglev ride quality (GA paper Fig. 2, §3.3–3.4; docs/PAPERS.md §1a;
+docs/design-notes.md "GA ride levels", "One GA vehicle").
 
-1/3-octave band RMS car-body acceleration (1–80 Hz) of the two-dof heave model at 20 m/s for the
-two roughness models — the constrained random walk of 15 m modules (GA eq. 2) and its power-law
-limit A/k², A = 2σ²/L (GA eqs. 3/4), σ = 3 mm — with and without pad averaging over Lp = 3.6 m
-(GA eq. 7), against the ISO 2631 (1978) 1 h and 8 h boundaries; the same for the empty, half-full
-and full vehicle. Also the ratio of the two roughness models' band RMS (GA §3.4: "an order of
-magnitude separates them") and the ISO 1 h margin without pad averaging (GA §3.4: above the
-limit). All load cases × roughness models × pad options are one batched, compiled call.
+Car-body acceleration of the two-dof heave model at 20 m/s for the two roughness models — the
+constrained random walk of 15 m modules (GA eq. 2) and its power-law limit A/k², A = 2σ²/L (GA
+eqs. 3/4), σ = 3 mm — with and without pad averaging over Lp = 3.6 m (GA eq. 7), against the ISO
+2631 (1978) 1 h and 8 h boundaries, for the empty, half-full and full vehicle. All cases are one
+batched, compiled call.
+
+Two level definitions, both shown:
+
+* **the paper's** (GA §3.1, the RMS line under eq. 1): a2(ω) = [ω·a22(ω)]^½ at the 1/3-octave
+  band centres, a22 in the paper's φ convention (``ride.ga_rms_at``) — what Fig. 2 plots and
+  what its claims (§3.4) are about; for a smooth spectrum it is 5.22× the true band RMS;
+* **ISO 2631's** 1/3-octave band RMS (``ride.band_rms``), the quantity the ISO boundaries are
+  defined for — our own assessment.
+
+Two primary stiffnesses, both shown: the **one GA vehicle** (``vehicles.ga_urban_maglev``: k1
+from the Halbach + LSM force law at the speed and load, 1.27e7 N/m at 20 m/s half full), which
+every GA study uses, and **eq. 8's printed k1** = 2.728e7 N/m (the paper's own conditions for
+Fig. 2; the two cannot both hold). Also k1 against speed for the three loads.
 
 Conventions: roughness PSDs are one-sided temporal per rad/s (the paper's φ divided by 2π,
 ``guideway.spectra.ga_phi_to_one_sided``); car-body acceleration PSD = |H_acc(jω)|²·G_r(ω)
@@ -66,56 +78,68 @@ def find_peaks_hz(f_hz, mag):
     return out
 
 
+#: Primary-stiffness readings: the one GA vehicle's force law, and GA eq. 8's printed value
+K1_READINGS = ("force_law", "eq8")
+#: Speeds of the k1 table [m/s] (the speed–roughness sweep's range)
+K1_SPEEDS = (5.0, 10.0, 15.0, 20.0, 25.0, 30.0, 35.0, 40.0, 45.0)
+#: For a PSD flat across a band: the paper's level over the band RMS, √(2π/(10^0.05 − 10^−0.05))
+DEFINITION_RATIO = float(np.sqrt(2 * np.pi / (10**0.05 - 10**-0.05)))
+
+
 def run(n_freq: int):
     bands = ride.third_octave_bands(1.0, 80.0)
     # a log grid that covers the outer band edges (0.89 and 89.1 Hz) and, for the Wk-weighted
     # totals, reaches well below Wk's 0.4 Hz high-pass corner
     f_hz = np.geomspace(0.05, 120.0, n_freq)
     omega = jnp.asarray(2 * np.pi * f_hz)
+    omega_c = jnp.asarray(2 * np.pi * bands.center_hz)
 
-    params = [heave2dof.Params.ga_urban_maglev(load) for load in LOADS]
+    params = [heave2dof.Params.ga_urban_maglev(load, speed=SPEED, k1=k1)
+              for k1 in K1_READINGS for load in LOADS]  # fmt: skip
     batch = jax.tree.map(lambda *x: jnp.stack(x), *params)
-    inputs = jnp.stack([roughness_psd(omega, SPEED, m) for m in ROUGHNESS])  # (2, n)
-    pad = guideway.spectra.pad_averaging(omega, SPEED, PAD_LENGTH)
-    inputs = jnp.stack([inputs, inputs * pad])  # (pad option, roughness, n)
+
+    def inputs_on(w):
+        g = jnp.stack([roughness_psd(w, SPEED, m) for m in ROUGHNESS])  # (roughness, n)
+        pad = guideway.spectra.pad_averaging(w, SPEED, PAD_LENGTH)
+        return jnp.stack([g, g * pad])  # (pad option, roughness, n)
+
+    inputs, inputs_c = inputs_on(omega), inputs_on(omega_c)
 
     @jax.jit
-    def evaluate(batch, inputs):
-        def one_load(p):
+    def evaluate(batch, inputs, inputs_c):
+        def one(p):
             psd = jax.vmap(jax.vmap(lambda g: carbody_acc_psd(p, omega, g)))(inputs)
-            return psd, ride.band_rms(omega, psd, bands)
+            psd_c = jax.vmap(jax.vmap(lambda g: carbody_acc_psd(p, omega_c, g)))(inputs_c)
+            return psd, ride.band_rms(omega, psd, bands), ride.ga_rms_at(omega_c, psd_c)
 
-        return jax.vmap(one_load)(batch)
+        return jax.vmap(one)(batch)
 
     t0 = time.perf_counter()
-    psd, brms = jax.block_until_ready(evaluate(batch, inputs))
+    psd, brms, prms = jax.block_until_ready(evaluate(batch, inputs, inputs_c))
     t_eval = time.perf_counter() - t0
-    psd, brms = np.asarray(psd), np.asarray(brms)  # (load, pad, roughness, ...)
+    shape = (len(K1_READINGS), len(LOADS))
+    psd, brms, prms = (np.asarray(x).reshape(shape + x.shape[1:]) for x in (psd, brms, prms))
 
-    # Wk-weighted and unweighted totals per case (per-Hz PSD for ISO 2631-1)
-    psd_hz = np.asarray(ride.psd_per_hz(psd))
+    # Wk-weighted and unweighted totals per case (per-Hz PSD for ISO 2631-1), one vehicle
+    psd_hz = np.asarray(ride.psd_per_hz(psd[0]))
     a_wk = np.asarray(ride.iso2631.weighted_rms(f_hz, psd_hz, "Wk"))
     wz = np.asarray(ride.sperling.wz(f_hz, psd_hz, "vertical"))
-    total = np.sqrt(np.sum(brms**2, axis=-1))  # 1–80 Hz bands
 
-    H_disp = np.asarray(
-        heave2dof.freqresp_guideway(params[1], omega, outputs=("carbody_disp",))[0, 0]
-    )
-    peak_hz = find_peaks_hz(f_hz, np.abs(H_disp))
-    lam = np.asarray(lti.poles(heave2dof.state_space(params[1])))
-    modal_hz = sorted(np.abs(lam[lam.imag > 0]) / (2 * np.pi))  # undamped natural frequencies
-    return dict(
-        bands=bands,
-        f_hz=f_hz,
-        psd=psd,
-        brms=brms,
-        a_wk=a_wk,
-        wz=wz,
-        total=total,
-        peak_hz=peak_hz,
-        modal_hz=modal_hz,
-        t_eval=t_eval,
-    )
+    peaks, modal = {}, {}
+    for k, k1 in enumerate(K1_READINGS):
+        p = params[k * len(LOADS) + LOADS.index("half")]
+        H = np.asarray(heave2dof.freqresp_guideway(p, omega, outputs=("carbody_disp",))[0, 0])
+        peaks[k1] = find_peaks_hz(f_hz, np.abs(H))
+        lam = np.asarray(lti.poles(heave2dof.state_space(p)))
+        modal[k1] = sorted(np.abs(lam[lam.imag > 0]) / (2 * np.pi))  # undamped natural freqs
+    k1_table = np.asarray(
+        jax.vmap(lambda v: jnp.stack([
+            heave2dof.Params.ga_urban_maglev(load, speed=v).k1 for load in LOADS
+        ]))(jnp.asarray(K1_SPEEDS))
+    )  # (speed, load)  # fmt: skip
+    return dict(bands=bands, f_hz=f_hz, psd=psd, brms=brms, prms=prms, a_wk=a_wk, wz=wz,
+                peaks=peaks, modal=modal, k1_table=k1_table, t_eval=t_eval,
+                params={k1: params[k * len(LOADS) + 1] for k, k1 in enumerate(K1_READINGS)})  # fmt: skip
 
 
 def by_case(values):
@@ -131,102 +155,131 @@ def by_case(values):
     }
 
 
-def summarise(r):
-    bands, brms = r["bands"], r["brms"]
-    half = LOADS.index("half")
-    centers = bands.center_hz
-    iso = {
-        f"reduced_comfort_{T}h": np.asarray(
-            ride.iso2631.boundary(centers, "vertical", exposure_h=T, kind="reduced_comfort")
-        )
-        for T in (1, 8)
-    }
-    iso.update(
-        {
-            f"fdp_{T}h": np.asarray(
-                ride.iso2631.boundary(centers, "vertical", exposure_h=T, kind="fdp")
-            )
-            for T in (1, 8)
-        }
-    )
-    primary_hz = max(r["peak_hz"])
-    primary_band = int(
-        np.flatnonzero((bands.lower_hz <= primary_hz) & (primary_hz < bands.upper_hz))[0]
-    )
-    pad_reduction = {
-        m: float(brms[half, 0, j, primary_band] / brms[half, 1, j, primary_band])
-        for j, m in enumerate(ROUGHNESS)
-    }
-    margin_1h = {
-        m: float(np.min(iso["reduced_comfort_1h"] / brms[half, 1, j]))
-        for j, m in enumerate(ROUGHNESS)
-    }
-    margin_1h_no_pad = {
-        m: float(np.min(iso["reduced_comfort_1h"] / brms[half, 0, j]))
-        for j, m in enumerate(ROUGHNESS)
-    }
-    # GA §3.4: "an order of magnitude separates" the power-law and random-walk curves of Fig. 2
-    # (half-full, pad-averaged): their band-by-band ratio, its geometric mean over the 1–80 Hz
-    # bands (the mean vertical distance of the two curves on the chart's log scale)
-    ratio = (
-        brms[half, 1, ROUGHNESS.index("power_law")] / brms[half, 1, ROUGHNESS.index("random_walk")]
-    )
-
-    def table(load_index):
-        return {
+def table(values):
+    """``{load: {pad option: {roughness: [band values]}}}`` from (load, pad, roughness, band)."""
+    return {
+        load: {
             ("pad_averaged" if k else "no_pad"): {
-                m: brms[load_index, k, j].tolist() for j, m in enumerate(ROUGHNESS)
+                m: values[i, k, j].tolist() for j, m in enumerate(ROUGHNESS)
             }
             for k in (0, 1)
         }
+        for i, load in enumerate(LOADS)
+    }
 
+
+def iso_curves(centers):
+    out = {}
+    for kind, key in (("reduced_comfort", "reduced_comfort"), ("fdp", "fdp")):
+        for T in (1, 8):
+            out[f"{key}_{T}h"] = np.asarray(
+                ride.iso2631.boundary(centers, "vertical", exposure_h=T, kind=kind)
+            )
+    return out
+
+
+def claims(levels, iso, primary_band):
+    """GA §3.4's level claims for one vehicle from its levels (load, pad, roughness, band):
+    ISO margins (boundary / level, minimum over the bands; > 1 is below the boundary), the pad
+    averaging's reduction in the band of the un-averaged peak, the roughness models' ratio."""
+    half = LOADS.index("half")
+    pl, rw = ROUGHNESS.index("power_law"), ROUGHNESS.index("random_walk")
+
+    def margin(T, pad):
+        return {m: float(np.min(iso[f"reduced_comfort_{T}h"] / levels[half, pad, j]))
+                for j, m in enumerate(ROUGHNESS)}  # fmt: skip
+
+    ratio = levels[half, 1, pl] / levels[half, 1, rw]
     return {
-        "speed_m_s": SPEED,
-        "sigma_m": SIGMA,
-        "module_length_m": MODULE_LENGTH,
-        "pad_length_m": PAD_LENGTH,
-        "peak_hz": r["peak_hz"],
-        "modal_hz": [float(x) for x in r["modal_hz"]],
-        "primary_band_hz": bands.nominal_hz[primary_band],
-        "pad_reduction_primary_band": pad_reduction["random_walk"],
-        "pad_reduction_primary_band_by_roughness": pad_reduction,
-        "iso_1h_margin": min(margin_1h.values()),
-        "iso_1h_margin_by_roughness": margin_1h,
-        "iso_1h_margin_without_pad_averaging": margin_1h_no_pad,
+        "margin_iso1h_no_pad": margin(1, 0),
+        "margin_iso1h": margin(1, 1),
+        "margin_iso8h": margin(8, 1),
+        "pad_reduction": {
+            m: float(levels[half, 0, j, primary_band] / levels[half, 1, j, primary_band])
+            for j, m in enumerate(ROUGHNESS)
+        },
         "roughness_model_ratio": {
-            "what": "power law / random walk, half-full, pad-averaged, 1/3-octave band RMS",
+            "what": "power law / random walk, half-full, pad-averaged",
             "by_band": ratio.tolist(),
             "geometric_mean": float(np.exp(np.mean(np.log(ratio)))),
+            "of_peaks": float(levels[half, 1, pl].max() / levels[half, 1, rw].max()),
             "primary_band": float(ratio[primary_band]),
         },
-        "sperling_wz": by_case(r["wz"]),
-        "wk_rms_m_s2": by_case(r["a_wk"]),
-        # the paper's comparison is of the 1–80 Hz band charts against ISO 2631 (1978)
-        "full_smoother_than_empty": bool(
-            np.all(brms[LOADS.index("full")] < brms[LOADS.index("empty")])
-        ),
-        "total_1_80hz_rms_m_s2": by_case(r["total"]),
-        "bands": {
-            "nominal_hz": list(bands.nominal_hz),
-            "center_hz": bands.center_hz.tolist(),
-            "lower_hz": bands.lower_hz.tolist(),
-            "upper_hz": bands.upper_hz.tolist(),
-        },
-        "band_rms_m_s2": {load: table(i) for i, load in enumerate(LOADS)},
-        "iso2631_vertical_m_s2": {k: v.tolist() for k, v in iso.items()},
-        "evaluate_s": r["t_eval"],
-        "n_freq": int(r["f_hz"].size),
     }
+
+
+def summarise(r):
+    bands = r["bands"]
+    centers = bands.center_hz
+    iso = iso_curves(centers)
+    out = {
+        "speed_m_s": SPEED, "sigma_m": SIGMA, "module_length_m": MODULE_LENGTH,
+        "pad_length_m": PAD_LENGTH,
+        "definitions": {
+            "paper_rms": "GA §3.1: a2(w) = sqrt(w * a22(w)) at the band centres, a22 in the "
+                         "paper's phi convention (ride.ga_rms_at): what Fig. 2 plots",
+            "band_rms": "ISO 2631 1/3-octave band RMS (ride.band_rms)",
+            "flat_spectrum_ratio": DEFINITION_RATIO,
+        },
+    }  # fmt: skip
+    for k, k1 in enumerate(K1_READINGS):
+        peaks = r["peaks"][k1]
+        primary_hz = max(peaks)
+        band = int(np.flatnonzero((bands.lower_hz <= primary_hz) & (primary_hz < bands.upper_hz))[0])
+        p = r["params"][k1]
+        entry = {
+            "k1_n_m": float(p.k1), "m1_kg": float(p.m1), "m2_kg": float(p.m2),
+            "k2_n_m": float(p.k2), "c2_n_s_m": float(p.c2),
+            "peak_hz": peaks, "modal_hz": [float(x) for x in r["modal"][k1]],
+            "primary_band_hz": bands.nominal_hz[band],
+            "paper_rms_m_s2": table(r["prms"][k]),
+            "band_rms_m_s2": table(r["brms"][k]),
+            **claims(r["prms"][k], iso, band),
+            "iso_band_rms": claims(r["brms"][k], iso, band),
+        }  # fmt: skip
+        if k1 == "force_law":
+            out.update(entry)
+        else:
+            out["eq8"] = entry
+    # the definitions' ratio, measured: paper level / band RMS for the smooth power law without
+    # pad averaging (median over the bands)
+    half = LOADS.index("half")
+    pl = ROUGHNESS.index("power_law")
+    out["definition_ratio_measured"] = float(
+        np.median(r["prms"][0, half, 0, pl] / r["brms"][0, half, 0, pl])
+    )
+    out["k1_by_speed"] = {
+        load: {f"{v:g}": float(r["k1_table"][i, j]) for i, v in enumerate(K1_SPEEDS)}
+        for j, load in enumerate(LOADS)
+    }
+    from maglev_jax.vehicles import ga_urban_maglev as ga
+
+    out["eq8_k1_n_m"] = ga.EQ8_K1
+    out["sperling_wz"] = by_case(r["wz"])
+    out["wk_rms_m_s2"] = by_case(r["a_wk"])
+    full, empty = LOADS.index("full"), LOADS.index("empty")
+    out["full_smoother_than_empty"] = bool(np.all(r["prms"][0, full] < r["prms"][0, empty]))
+    out["bands"] = {
+        "nominal_hz": list(bands.nominal_hz),
+        "center_hz": centers.tolist(),
+        "lower_hz": bands.lower_hz.tolist(),
+        "upper_hz": bands.upper_hz.tolist(),
+    }
+    out["iso2631_vertical_m_s2"] = {k: v.tolist() for k, v in iso.items()}
+    out["evaluate_s"] = r["t_eval"]
+    out["n_freq"] = int(r["f_hz"].size)
+    return out
+
+
+NAMES = {"random_walk": "random-walk modules (eq. 2)", "power_law": "power law A/k² (eq. 3)"}
+COLORS = {"random_walk": "C0", "power_law": "C3"}
 
 
 def plot(r, s, path):
     plt = plotting.use_agg()
-    bands, brms = r["bands"], r["brms"]
-    c = bands.center_hz
+    c = r["bands"].center_hz
     half = LOADS.index("half")
     iso = s["iso2631_vertical_m_s2"]
-    names = {"random_walk": "random-walk modules (eq. 2)", "power_law": "power law A/k² (eq. 3)"}
-    colors = {"random_walk": "C0", "power_law": "C3"}
 
     def draw_iso(ax, which=("1h", "8h")):
         for T, shade in (("1h", "0.15"), ("8h", "0.55")):
@@ -237,75 +290,77 @@ def plot(r, s, path):
                 ax.loglog(c, iso[f"{key}_{T}"], color=shade, ls=ls, lw=1.3,
                           label=f"ISO 2631 {what} {T[:-1]} h")  # fmt: skip
 
-    fig, axes = plt.subplots(1, 3, figsize=(17, 6.6))
-    ax = axes[0]
-    draw_iso(ax)
-    for j, m in enumerate(ROUGHNESS):
-        plotting.band_chart(
-            ax, c, brms[half, 1, j], label=f"{names[m]}, pad-averaged", color=colors[m]
-        )
-        plotting.band_chart(
-            ax,
-            c,
-            brms[half, 0, j],
-            label=f"{names[m]}, no pad averaging",
-            color=colors[m],
-            ls=":",
-            alpha=0.7,
-        )
-    ax.set_title(f"Half-full vehicle at {SPEED:.0f} m/s (cf. GA Fig. 2)")
-    ax.set_ylim(1e-6, 30)
+    def fig2(ax, k, title):
+        draw_iso(ax)
+        for j, m in enumerate(ROUGHNESS):
+            plotting.band_chart(ax, c, r["prms"][k, half, 1, j], label=f"{NAMES[m]}, pad-averaged",
+                                color=COLORS[m])  # fmt: skip
+            plotting.band_chart(ax, c, r["prms"][k, half, 0, j], color=COLORS[m], ls=":",
+                                alpha=0.7, label=f"{NAMES[m]}, no pad averaging")  # fmt: skip
+        ax.set_ylabel("paper's RMS acceleration √(ω·a22) [m/s²]")
+        ax.set_title(title, fontsize=10)
+        ax.set_ylim(1e-6, 30)
 
-    ax = axes[1]
+    fig, axes = plt.subplots(2, 3, figsize=(18, 12))
+    k1_fl = s["k1_n_m"]
+    fig2(axes[0, 0], 0, f"One GA vehicle (k1 = {k1_fl:.3g} N/m, force law), half full, "
+                        f"{SPEED:.0f} m/s")  # fmt: skip
+    fig2(axes[0, 1], 1, f"Eq. 8's k1 = {s['eq8']['k1_n_m']:.3g} N/m (GA Fig. 2's conditions)")
+
+    ax = axes[0, 2]
+    draw_iso(ax, which=("1h",))
+    for j, m in enumerate(ROUGHNESS):
+        plotting.band_chart(ax, c, r["prms"][0, half, 0, j], color=COLORS[m],
+                            label=f"{NAMES[m]}, no pad: paper's √(ω·a22)")  # fmt: skip
+        plotting.band_chart(ax, c, r["brms"][0, half, 0, j], color=COLORS[m], ls="--",
+                            label=f"{NAMES[m]}, no pad: ISO 1/3-octave band RMS")  # fmt: skip
+    ax.set_title(f"The two level definitions (one vehicle; flat spectrum: "
+                 f"{DEFINITION_RATIO:.2f}×)", fontsize=10)  # fmt: skip
+    ax.set_ylim(1e-7, 30)
+
+    ax = axes[1, 0]
     draw_iso(ax, which=("1h",))
     for i, load in enumerate(LOADS):
         for j, m in enumerate(ROUGHNESS):
             aw = s["wk_rms_m_s2"][load]["pad_averaged"][m] * 1e3
-            plotting.band_chart(
-                ax,
-                c,
-                brms[i, 1, j],
-                color=f"C{i + 4}",
-                ls="-" if j == 0 else "--",
-                label=f"{load}, {m.replace('_', ' ')} (a_w,Wk = {aw:.1f} mm/s²)",
-            )
-    ax.set_title("Load cases (pad-averaged): empty, half, full")
+            plotting.band_chart(ax, c, r["prms"][0, i, 1, j], color=f"C{i + 4}",
+                                ls="-" if j == 0 else "--",
+                                label=f"{load}, {m.replace('_', ' ')} (a_w,Wk = {aw:.1f} mm/s²)")  # fmt: skip
+    ax.set_ylabel("paper's RMS acceleration √(ω·a22) [m/s²]")
+    ax.set_title("Load cases (one vehicle, pad-averaged): empty, half, full", fontsize=10)
     ax.set_ylim(1e-6, 30)
 
-    ax = axes[2]
+    ax = axes[1, 1]
+    for j, load in enumerate(LOADS):
+        ax.plot(K1_SPEEDS, r["k1_table"][:, j] / 1e7, "o-", color=f"C{j + 4}",
+                label=f"{load} (Halbach + LSM force law)")  # fmt: skip
+    ax.plot([20.0], [s["eq8_k1_n_m"] / 1e7], "k*", ms=14, label="GA eq. 8, 20 m/s (printed)")
+    ax.set_xlabel("speed [m/s]")
+    ax.set_ylabel("primary stiffness k1 [1e7 N/m]")
+    ax.set_title("k1 at the levitated gap against speed", fontsize=10)
+    ax.set_ylim(0, 3.0)
+    ax.grid(alpha=0.3)
+
+    ax = axes[1, 2]
     f = r["f_hz"]
     for j, m in enumerate(ROUGHNESS):
-        ax.loglog(
-            f, r["psd"][half, 1, j] * 2 * np.pi, color=colors[m], label=f"{names[m]}, pad-averaged"
-        )
-        ax.loglog(
-            f,
-            r["psd"][half, 0, j] * 2 * np.pi,
-            color=colors[m],
-            ls=":",
-            alpha=0.7,
-            label=f"{names[m]}, no pad averaging",
-        )
+        for k, ls in ((0, "-"), (1, ":")):
+            ax.loglog(f, r["psd"][k, half, 1, j] * 2 * np.pi, color=COLORS[m], ls=ls,
+                      label=f"{NAMES[m]}, pad-averaged, {K1_READINGS[k]}")  # fmt: skip
     for pk in s["peak_hz"]:
         ax.axvline(pk, color="0.5", lw=0.8)
-        ax.annotate(
-            f"{pk:.2f} Hz",
-            (pk, 1.0),
-            xytext=(3, 0),
-            textcoords="offset points",
-            rotation=90,
-            fontsize=8,
-            va="top",
-        )
+        ax.annotate(f"{pk:.2f} Hz", (pk, 1.0), xytext=(3, 0), textcoords="offset points",
+                    rotation=90, fontsize=8, va="top")  # fmt: skip
     ax.set_xlabel("frequency [Hz]")
     ax.set_ylabel("car-body acceleration PSD, one-sided [(m/s²)²/Hz]")
-    ax.set_title("Half-full vehicle: acceleration PSD (resonances marked)")
+    ax.set_title("Half-full vehicle: acceleration PSD (one-vehicle resonances marked)",
+                 fontsize=10)  # fmt: skip
     ax.set_ylim(1e-9, 3.0)
     ax.grid(True, which="both", alpha=0.3)
-    for ax in axes:
-        ax.legend(
-            fontsize=7.5, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2, frameon=False
-        )
+    for ax in axes.ravel():
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2,
+                      frameon=False)  # fmt: skip
     return plotting.save(fig, path)
 
 
@@ -316,44 +371,38 @@ def run_study(args) -> dict:
     plot(r, s, args.out / "ga_urban_maglev_ride.png")
 
     print(f"GA Urban Maglev ride quality at {SPEED:.0f} m/s (half-full unless stated)")
-    print(
-        f"  resonance peaks (|T|)            : {', '.join(f'{x:.2f}' for x in s['peak_hz'])} Hz"
-        "   [paper ~0.9 and ~11 Hz]"
-    )
-    print(
-        f"  pad-averaging reduction, {s['primary_band_hz']} Hz band: "
-        + ", ".join(
-            f"{k} {v:.1f}x" for k, v in s["pad_reduction_primary_band_by_roughness"].items()
-        )
-        + "   [paper ~10x]"
-    )
-    print(
-        "  ISO 1 h reduced-comfort margin   : "
-        + ", ".join(f"{k} {v:.2f}" for k, v in s["iso_1h_margin_by_roughness"].items())
-        + " (pad-averaged; > 1 is below the boundary)"
-    )
-    print(
-        "  ... without pad averaging        : "
-        + ", ".join(f"{k} {v:.2f}" for k, v in s["iso_1h_margin_without_pad_averaging"].items())
-        + "   [paper: above the 1 h limit]"
-    )
+    for key, name in (("force_law", "one vehicle"), ("eq8", "eq. 8's k1")):
+        e = s if key == "force_law" else s["eq8"]
+        print(f"  {name}: k1 = {e['k1_n_m']:.4g} N/m, m1 = {e['m1_kg']:.0f} kg, "
+              f"m2 = {e['m2_kg']:.0f} kg; resonances {', '.join(f'{x:.2f}' for x in e['peak_hz'])}"
+              " Hz   [paper ~0.9 and ~11 Hz]")  # fmt: skip
+        print("    paper's level: ISO 1 h margin no pad "
+              + ", ".join(f"{m} {v:.3g}" for m, v in e["margin_iso1h_no_pad"].items())
+              + "; pad-averaged 1 h " + ", ".join(f"{v:.3g}" for v in e["margin_iso1h"].values())
+              + ", 8 h " + ", ".join(f"{v:.3g}" for v in e["margin_iso8h"].values())
+              + f"; pad reduction ({e['primary_band_hz']} Hz band) "
+              + ", ".join(f"{v:.3g}x" for v in e["pad_reduction"].values()))  # fmt: skip
+        b = e["iso_band_rms"]
+        print("    ISO band RMS : ISO 1 h margin no pad "
+              + ", ".join(f"{m} {v:.3g}" for m, v in b["margin_iso1h_no_pad"].items())
+              + "; pad-averaged 1 h " + ", ".join(f"{v:.3g}" for v in b["margin_iso1h"].values()))  # fmt: skip
     rr = s["roughness_model_ratio"]
-    print(
-        f"  power law / random walk (bands)  : geometric mean {rr['geometric_mean']:.1f}x, "
-        f"{min(rr['by_band']):.1f}-{max(rr['by_band']):.1f}x, primary band "
-        f"{rr['primary_band']:.1f}x   [paper: an order of magnitude]"
-    )
-    print("  pad-averaged, random walk / power law:")
-    print("    load    1-80 Hz RMS [m/s²]   Wk a_w 0.05-120 Hz [m/s²]   Sperling Wz")
+    print(f"  power law / random walk (paper's level): geometric mean {rr['geometric_mean']:.1f}x, "
+          f"{min(rr['by_band']):.1f}-{max(rr['by_band']):.1f}x, of the peaks "
+          f"{rr['of_peaks']:.1f}x   [paper: an order of magnitude]")  # fmt: skip
+    print(f"  paper's level / band RMS (smooth spectrum): {s['definition_ratio_measured']:.3f} "
+          f"(flat-spectrum value {DEFINITION_RATIO:.3f})")  # fmt: skip
+    print("  k1 [1e7 N/m] by speed:   " + "  ".join(f"{v:>5g}" for v in K1_SPEEDS))
     for load in LOADS:
-        t = s["total_1_80hz_rms_m_s2"][load]["pad_averaged"]
+        print(f"    {load:6s}                " + "  ".join(
+            f"{x / 1e7:5.3f}" for x in s["k1_by_speed"][load].values()))  # fmt: skip
+    print("  pad-averaged, random walk / power law (one vehicle):")
+    print("    load    Wk a_w 0.05-120 Hz [m/s²]   Sperling Wz")
+    for load in LOADS:
         w = s["wk_rms_m_s2"][load]["pad_averaged"]
         z = s["sperling_wz"][load]["pad_averaged"]
-        print(
-            f"    {load:6s}  {t['random_walk']:.4f} / {t['power_law']:.4f}"
-            f"      {w['random_walk']:.4f} / {w['power_law']:.4f}"
-            f"             {z['random_walk']:.2f} / {z['power_law']:.2f}"
-        )
+        print(f"    {load:6s}  {w['random_walk']:.4f} / {w['power_law']:.4f}"
+              f"             {z['random_walk']:.2f} / {z['power_law']:.2f}")  # fmt: skip
     print(f"  full smoother than empty in every 1-80 Hz band: {s['full_smoother_than_empty']}")
     print(f"  wrote {args.out / 'ga_urban_maglev_ride.png'} and {args.out / 'summary.json'}")
     return s
@@ -363,67 +412,108 @@ def run_study(args) -> dict:
 ORDER_OF_MAGNITUDE = (5.0, 20.0)
 
 
-def headline(s: dict) -> list[study.Row]:
-    """The report's rows for GA Fig. 2 and §3.3–3.4 from the summary."""
-    half = s["wk_rms_m_s2"]["half"]["pad_averaged"]["random_walk"]
-    peaks = s["peak_hz"]
-    nopad = s["iso_1h_margin_without_pad_averaging"]
+def level_rows(e: dict, which: str, note: str = "") -> list[study.Row]:
+    """GA §3.4's level claims (and the abstract's 8 h) for one vehicle reading ``e``."""
     lo, hi = ORDER_OF_MAGNITUDE
-    rows = [
-        near("secondary resonance", "~0.9 Hz (§3.3; '~1 Hz' in §3.4)", 0.9, 0.1, peaks[0], "Hz"),
-        near("primary resonance", "~11 Hz (§3.3, §3.4)", 11.0, 1.0, peaks[1], "Hz"),
+    nopad, pad = e["margin_iso1h_no_pad"], e["margin_iso1h"]
+    red = e["pad_reduction"]
+    tag = f" ({which})"
+    return [
+        holds(
+            "without pad averaging the peak is above the ISO 1 h limit" + tag,
+            "above (§3.4)",
+            f"margin {nopad['power_law']:.3g}× (power law), {nopad['random_walk']:.3g}× "
+            "(random walk)",
+            min(nopad.values()) < 1.0,
+            "margin < 1 for either roughness model (paper's level, §3.1)",
+            note=note,
+        ),
         within(
-            "pad averaging: primary-band reduction",
-            "an order of magnitude",
-            s["pad_reduction_primary_band"],
+            "pad averaging lowers the peak about 10×" + tag,
+            "an order of magnitude (§3.4)",
+            max(red.values()),
             lo,
             hi,
             "×",
-            basis="10× within a factor 2",
+            basis=f"10× within a factor 2, in the {e['primary_band_hz']} Hz band of the "
+            "un-averaged peak",
+            note=f"random walk {red['random_walk']:.3g}×, power law {red['power_law']:.3g}×",
         ),
         holds(
-            "pad-averaged vehicle below the ISO 1 h reduced-comfort limit",
-            "well below",
-            f"margin {s['iso_1h_margin']:.3g}× (power law; random walk "
-            f"{s['iso_1h_margin_by_roughness']['random_walk']:.3g}×)",
-            s["iso_1h_margin"] > 1.0,
-            "margin > 1",
+            "pad-averaged vehicle below the ISO 1 h reduced-comfort limit" + tag,
+            "well below (§3.4)",
+            f"margin {min(pad.values()):.3g}× (power law; random walk "
+            f"{pad['random_walk']:.3g}×)",
+            min(pad.values()) > 1.0,
+            "margin > 1 (paper's level)",
         ),
         holds(
-            "without pad averaging the peak is above the ISO 1 h limit",
-            "above (§3.4)",
-            f"{nopad['power_law']:.3g}× (power law), {nopad['random_walk']:.3g}× (random walk) "
-            "below",
-            min(nopad.values()) < 1.0,
-            "margin < 1 for either roughness model",
+            "pad-averaged vehicle meets the ISO 8 h comfort limit" + tag,
+            "could meet (abstract)",
+            f"margin {min(e['margin_iso8h'].values()):.3g}× (power law)",
+            min(e["margin_iso8h"].values()) > 1.0,
+            "margin > 1 (paper's level)",
         ),
     ]
-    sep = s.get("roughness_model_ratio")
-    if sep is not None:
-        rows.append(
-            within(
-                "power law over random walk, pad-averaged band RMS",
-                "an order of magnitude apart (§3.4)",
-                sep["geometric_mean"],
-                lo,
-                hi,
-                "×",
-                basis="geometric mean over the 1–80 Hz bands, 10× within a factor 2",
-            )
+
+
+def headline(s: dict) -> list[study.Row]:
+    """The report's rows for GA Fig. 2 and §3.3–3.4 from the summary."""
+    lo, hi = ORDER_OF_MAGNITUDE
+    peaks = s["peak_hz"]
+    eq8 = s["eq8"]
+    k1_20 = s["k1_by_speed"]["half"]["20"]
+    rows = [
+        near("secondary resonance", "~0.9 Hz (§3.3; '~1 Hz' in §3.4)", 0.9, 0.1, peaks[0], "Hz"),
+        near("primary resonance (one vehicle)", "~11 Hz (§3.3, §3.4)", 11.0, 1.0, peaks[1], "Hz",
+             note="k1 from the Halbach + LSM force law at 20 m/s"),  # fmt: skip
+        near("primary resonance (eq. 8's k1)", "~11 Hz (§3.3, §3.4)", 11.0, 1.0,
+             eq8["peak_hz"][1], "Hz", note="k1 = 2.728e7 N/m as printed, m1 = 4 860 kg"),  # fmt: skip
+        study.rel("primary stiffness at 20 m/s, half full: force law vs eq. 8", s["eq8_k1_n_m"],
+                  k1_20, 0.2, "N/m",
+                  note="eq. 8 is the magnetic spring in series with the support and track, so "
+                       "at most the magnetic stiffness; the force law gives less: they cannot "
+                       "both hold (docs/design-notes.md 'One GA vehicle')"),  # fmt: skip
+        *level_rows(s, "one vehicle"),
+    ]
+    sep = s["roughness_model_ratio"]
+    rows.append(
+        within(
+            "the two roughness models about 10× apart",
+            "an order of magnitude (§3.4)",
+            sep["geometric_mean"],
+            lo,
+            hi,
+            "×",
+            basis="geometric mean over the 1–80 Hz bands of the pad-averaged power law over "
+            "the random walk (paper's level), 10× within a factor 2",
+            note=f"bands {min(sep['by_band']):.3g}–{max(sep['by_band']):.3g}×, of the peaks "
+            f"{sep['of_peaks']:.3g}×: with eqs. 2 and 4 as printed the ratio is "
+            "(x/2)/|sin(x/2)|, x = ωL/V, growing with frequency",
         )
-        rows[-1].ours += (
-            f" (bands {min(sep['by_band']):.3g}–{max(sep['by_band']):.3g}×, "
-            f"primary band {sep['primary_band']:.3g}×)"
-        )
+    )
+    rows += level_rows(eq8, "eq. 8's k1", note="GA Fig. 2's own conditions")
+    iso = s["iso_band_rms"]
     rows += [
         holds(
             "full vehicle smoother than empty",
-            "yes",
+            "yes (§3.4)",
             fmt(s["full_smoother_than_empty"]),
             s["full_smoother_than_empty"],
-            "every 1–80 Hz band",
+            "every 1–80 Hz band (one vehicle, paper's level)",
         ),
-        ours_only("Wk RMS, half load, pad-averaged (random walk)", half, "m/s²"),
+        study.check(
+            "paper's level over the ISO band RMS (smooth spectrum)",
+            f"{s['definition_ratio_measured']:.3f}×",
+            abs(s["definition_ratio_measured"] / DEFINITION_RATIO - 1) < 0.05,
+            f"within 5 % of √(2π/(10^0.05 − 10^−0.05)) = {DEFINITION_RATIO:.3f}",
+        ),
+        ours_only("ISO 1 h margin by ISO band RMS, no pad averaging (one vehicle)",
+                  min(iso["margin_iso1h_no_pad"].values()), "×"),  # fmt: skip
+        ours_only("ISO 1 h margin by ISO band RMS, pad-averaged (one vehicle)",
+                  min(iso["margin_iso1h"].values()), "×"),  # fmt: skip
+        ours_only("Wk RMS, half load, pad-averaged (random walk)",
+                  s["wk_rms_m_s2"]["half"]["pad_averaged"]["random_walk"], "m/s²"),  # fmt: skip
     ]
     return rows
 

@@ -2,8 +2,10 @@ r"""GA heave model in the time domain over speeds × random-walk guideway seeds 
 
 For every (speed, seed): a random-walk guideway of 15 m modules (σ = 3 mm per module, GA eq. 2's
 process) is generated from the seed, pad-averaged over Lp = 3.6 m in space, traversed at the
-speed, and the linear two-dof heave model (GA eq. 8, half-full) is simulated exactly (first-order
-hold, ``lti.lsim``) at 1 kHz for 20 s. After a 5 s settling time it records the RMS and the
+speed, and the linear two-dof heave model of the one GA vehicle (half full; its primary stiffness
+k1 from the Halbach + LSM force law at that speed, ``vehicles.ga_urban_maglev``: 0.62e7 N/m at
+5 m/s, 1.34e7 N/m at 45 m/s) is simulated exactly (first-order hold, ``lti.lsim``) at 1 kHz for
+20 s. After a 5 s settling time it records the RMS and the
 ISO 2631-1 Wk-weighted RMS car-body acceleration and the largest gap deviation.
 
 The whole grid is one ``maglev_jax.sweep`` — one compiled, vmapped function over chunks of cases,
@@ -42,10 +44,11 @@ def make_case(t_end, dt, t_settle, v_max):
     n_steps = int(round(t_end / dt)) + 1
     length = v_max * t_end + PAD_LENGTH + 4 * DX  # the fastest case stays on the profile
     i0 = int(round(t_settle / dt))
-    params = heave2dof.Params.ga_urban_maglev("half")
-    sys = heave2dof.state_space(params).select(outputs=("carbody_acc", "gap"))
 
     def case(speed, seed):
+        # the vehicle at this speed: k1 from the force law at its levitated gap
+        params = heave2dof.Params.ga_urban_maglev("half", speed=speed)
+        sys = heave2dof.state_space(params).select(outputs=("carbody_acc", "gap"))
         prof = guideway.profiles.random_walk_modules(
             jax.random.key(seed), length, DX, SIGMA, MODULE_LENGTH
         ).averaged(PAD_LENGTH)
@@ -67,10 +70,10 @@ def frequency_domain(speeds, dt, record_s):
     """RMS, Wk RMS of car-body acceleration and the Rice max-gap estimate per speed."""
     f_hz = np.geomspace(0.01, 0.5 / dt, 6000)
     omega = jnp.asarray(2 * np.pi * f_hz)
-    params = heave2dof.Params.ga_urban_maglev("half")
-    H = heave2dof.freqresp_guideway(params, omega, outputs=("carbody_acc", "gap"))
 
     def one(v):
+        params = heave2dof.Params.ga_urban_maglev("half", speed=v)
+        H = heave2dof.freqresp_guideway(params, omega, outputs=("carbody_acc", "gap"))
         g = guideway.spectra.random_walk_modules(omega, v, SIGMA, MODULE_LENGTH)
         g = g * guideway.spectra.pad_averaging(omega, v, PAD_LENGTH)
         psd = ride.response_psd(H, g)  # (2, n): acc, gap

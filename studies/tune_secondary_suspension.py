@@ -9,6 +9,10 @@ Minimise the ISO 2631-1 Wk-weighted RMS car-body acceleration averaged over 10, 
 - constraints at every speed: 3σ secondary stroke ≤ 15 mm and 3σ gap variation ≤ 5 mm;
 - every RMS integrated over 0.1–100 Hz, one-sided PSDs (docs/RIDE.md); start: the paper's design.
 
+The vehicle is the one GA vehicle, half full (``vehicles.ga_urban_maglev``): at each speed its
+primary stiffness k1 is the Halbach + LSM force law's at the levitated gap (1.05e7 N/m at 10 m/s
+to 1.34e7 N/m at 45 m/s), held fixed while the secondary and c1 are tuned.
+
 Compared with (a) a dense 100 × 100 grid over k2 × c2 at c1 = 0 and a coarser 3-D grid (each one
 compiled call), and (b) ``scipy.optimize.minimize(method="Nelder-Mead")`` on the same penalised
 loss. A time-domain variant (RMS from ``lsim`` runs over 16 seeds of synthesised guideway, the
@@ -61,18 +65,39 @@ def k2_bounds(m2):
 # ---------------------------------------------------------------- frequency-domain problem
 
 
+@functools.cache
+def k1_by_speed() -> dict:
+    """The half-full vehicle's primary stiffness at each speed [N/m] (force law)."""
+    return {v: float(heave2dof.Params.ga_urban_maglev("half", speed=v).k1) for v in SPEEDS}
+
+
+def per_speed(measure, params):
+    """``measure(params with k1 of the vehicle at v, [v])`` for every speed, batched (``vmap``)
+    over the speeds: ``{name: (n_speeds, ...)}``."""
+    k1 = jnp.asarray([k1_by_speed()[v] for v in SPEEDS])
+
+    def one(k1_v, v):
+        out = measure(params.replace(k1=k1_v), v[None])
+        return {k: x[0] for k, x in out.items()}
+
+    return jax.vmap(one)(k1, jnp.asarray(SPEEDS))
+
+
 def fd_measures(params):
-    return losses.frequency_domain_rms(
-        functools.partial(heave2dof.freqresp_guideway, outputs=OUTPUTS),
-        params,
-        jnp.asarray(SPEEDS),
-        SPECTRUM,
-        outputs=OUTPUTS,
-        weightings={"carbody_acc": "Wk"},
-        pad_length=PAD_LENGTH,
-        f_min_hz=0.1,
-        f_max_hz=100.0,
-    )
+    def measure(p, speeds):
+        return losses.frequency_domain_rms(
+            functools.partial(heave2dof.freqresp_guideway, outputs=OUTPUTS),
+            p,
+            speeds,
+            SPECTRUM,
+            outputs=OUTPUTS,
+            weightings={"carbody_acc": "Wk"},
+            pad_length=PAD_LENGTH,
+            f_min_hz=0.1,
+            f_max_hz=100.0,
+        )
+
+    return per_speed(measure, params)
 
 
 def fd_loss(params):
@@ -178,18 +203,21 @@ def td_problem(n_seeds, t_end, dt, t_settle, dx):
         return guideway.profiles.synthesize(key, SPECTRUM, length, dx).averaged(PAD_LENGTH)
 
     def measures(params, keys):
-        return losses.time_domain_rms(
-            heave2dof.state_space,
-            params,
-            jnp.asarray(SPEEDS),
-            profile,
-            keys,
-            outputs=OUTPUTS,
-            weightings={"carbody_acc": "Wk"},
-            dt=dt,
-            t_end=t_end,
-            t_settle=t_settle,
-        )
+        def measure(p, speeds):
+            return losses.time_domain_rms(
+                heave2dof.state_space,
+                p,
+                speeds,
+                profile,
+                keys,
+                outputs=OUTPUTS,
+                weightings={"carbody_acc": "Wk"},
+                dt=dt,
+                t_end=t_end,
+                t_settle=t_settle,
+            )
+
+        return per_speed(measure, params)
 
     def make(keys):
         def loss(params):

@@ -247,3 +247,23 @@ def test_peak_frequency_hz_locates_a_sine_below_the_bin_spacing():
     assert abs(float(spectra.peak_frequency_hz(t, x, 50.0)) - 52.0) < 5e-3
     with pytest.raises(ValueError, match="window"):
         spectra.peak_frequency_hz(t, x, 36.0, window=1.5)
+
+
+def test_ga_rms_at_is_sqrt_omega_phi_and_5_2_times_the_band_rms_of_a_flat_psd():
+    """GA §3.1's RMS a2 = (ω·a22)^½ with a22 = 2π·G (its φ convention): for a flat one-sided PSD
+    G0 the third-octave band RMS is √(G0·Δω), Δω = ω_c(10^0.05 − 10^−0.05), so the ratio is
+    √(2π/(10^0.05 − 10^−0.05)) ≈ 5.218 in every band."""
+    import jax.numpy as jnp
+    import numpy as np
+
+    from maglev_jax import ride
+
+    bands = ride.third_octave_bands(1.0, 80.0)
+    w = jnp.asarray(np.geomspace(2 * np.pi * 0.8, 2 * np.pi * 100, 4000))
+    g0 = 3.0e-4
+    band = np.asarray(ride.band_rms(w, jnp.full(w.shape, g0), bands))
+    wc = 2 * np.pi * bands.center_hz
+    point = np.asarray(ride.ga_rms_at(wc, jnp.full(wc.shape, g0)))
+    np.testing.assert_allclose(point, np.sqrt(2 * np.pi * wc * g0), rtol=1e-14)
+    np.testing.assert_allclose(point / band, np.sqrt(2 * np.pi / (10**0.05 - 10**-0.05)),
+                               rtol=1e-6)  # fmt: skip

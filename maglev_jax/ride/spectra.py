@@ -30,6 +30,7 @@ __all__ = [
     "response_psd",
     "psd_per_hz",
     "psd_per_rad_s",
+    "ga_rms_at",
     "peak_frequency_hz",
 ]
 
@@ -328,6 +329,29 @@ def psd_per_rad_s(psd_hz: Any) -> jnp.ndarray:
     / 2\pi`: [u²/Hz] in, [u²/(rad/s)] out. Inverse of :func:`psd_per_hz`. Source: docs/RIDE.md, "PSD
     conventions"."""
     return jnp.asarray(psd_hz) / (2.0 * jnp.pi)
+
+
+def ga_rms_at(omega: Any, psd_omega: Any) -> jnp.ndarray:
+    r"""The GA Urban Maglev paper's "RMS acceleration" at a frequency [u]: GA eq. 1's companion
+    :math:`a_2(\omega) = [\omega\,a_{22}(\omega)]^{1/2}`, its acceleration PSD :math:`a_{22}`
+    in the paper's φ convention (σ² = (1/2π)∫φ dω, i.e. φ = 2π·G for the one-sided PSD per rad/s
+    G), so :math:`a_2 = \sqrt{2\pi\,\omega\,G(\omega)}`, evaluated at the 1/3-octave band
+    centres of GA Fig. 2 (docs/design-notes.md "GA ride levels").
+
+    It is not a band RMS: for a PSD flat across a third-octave band it is
+    :math:`\sqrt{2\pi/(10^{1/20} - 10^{-1/20})} = 5.22` times the band RMS
+    :func:`band_rms` (the mean square of a band 27 times a third octave wide), so levels drawn
+    this way against the ISO 2631 (1978) band boundaries read 5.2 times high.
+
+    Args:
+        omega: angular frequencies [rad/s] (the band centres 2π f_c).
+        psd_omega: one-sided PSD per rad/s of the signal at ``omega`` [u²/(rad/s)].
+
+    Returns:
+        :math:`\sqrt{2\pi\,\omega\,G(\omega)}` [u]. Source: GA Urban Maglev §3.1 (the RMS line
+        under eq. 1), docs/PAPERS.md §1a.
+    """
+    return jnp.sqrt(2.0 * jnp.pi * jnp.asarray(omega) * jnp.asarray(psd_omega))
 
 
 def peak_frequency_hz(t: Any, x: Any, f_expected: Any, *, window: float = 0.1, pad: int = 16):
