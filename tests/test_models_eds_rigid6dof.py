@@ -47,7 +47,9 @@ def test_equilibrium_forces_balance_and_gap_matches_halbach_and_surge_heave_mode
     np.testing.assert_allclose(gap, gap[0], rtol=1e-14)  # level: all eight points alike
     ref = halbach.equilibrium_gap(P.halbach, V, 0.6 * weight)
     np.testing.assert_allclose(gap[0], ref, rtol=1e-12)
-    surge_heave = eds_takeoff.levitated_gap(eds_takeoff.Params.ga_urban_maglev(), V)
+    # the surge-heave model with the same constant 40 % LSM law as this model
+    constant = halbach.LSMLift.ga_urban_maglev("constant")
+    surge_heave = eds_takeoff.levitated_gap(eds_takeoff.Params.ga_urban_maglev(lsm=constant), V)
     np.testing.assert_allclose(gap[0], surge_heave, rtol=1e-12)
     assert abs(gap[0] - 0.025) < 3.5e-3  # near the nominal 25 mm (23.30 mm)
     assert float(out["wheel"]) < 1e-60  # wheels clear

@@ -1,19 +1,49 @@
 """GA Urban Maglev surge-heave take-off: Hurwitz polynomial against the eigenvalues and a
-closed form, stability on both sides of the boundary by simulation, lift-off, oscillation growth
-and decay, the work-energy balance, and bad input."""
+closed form (with the LSM attraction's negative stiffness), stability on both sides of the
+boundary by simulation, lift-off (against the quasi-static lift-off speed, and the constant-LSM
+model against an independent re-implementation of the earlier model), oscillation growth and
+decay, the work-energy balance, and bad input."""
+
+import math
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from scipy.optimize import brentq
 
 from maglev_jax import drives
+from maglev_jax.constants import STANDARD_GRAVITY
 from maglev_jax.control.propulsion import commanded_motion
+from maglev_jax.guideway.contact import wheel_force
 from maglev_jax.magnets import halbach
 from maglev_jax.models import eds_takeoff as et
 from maglev_jax.simulate import simulate
 
 P = et.Params.ga_urban_maglev()
+M_FULL = 16500.0  # kg, GA §2
+W_FULL = M_FULL * STANDARD_GRAVITY
+KAPPA = 4 * math.pi / 0.4  # 1/m: 2k for the GA wavelength (GA §2's law, docs/PAPERS.md §1c)
+
+
+def _lsm_gap_law(gap):
+    """The LSM attraction written out independently: 40 % of the full weight at 25 mm, growing
+    as e^{κ(gap − 25 mm)}."""
+    return 0.4 * W_FULL * math.exp(KAPPA * (gap - 0.025))
+
+
+def test_preset_wheel_gap_is_the_lsm_rest_gap():
+    """GA §2: the LSM carries 20 % of the weight at rest, 40 % at 25 mm: with the e^{κ gap} law
+    the wheels touch at 25 mm − ln 2/κ (2.94 mm); the constant law keeps the earlier 5 mm."""
+    assert float(P.mass) == M_FULL
+    want = 0.025 - math.log(2.0) / KAPPA
+    assert abs(want - 2.94e-3) < 5e-6
+    np.testing.assert_allclose(float(P.wheel_gap), want, rtol=1e-12)
+    np.testing.assert_allclose(float(halbach.lsm_attraction(P.lsm, P.wheel_gap)), 0.2 * W_FULL,
+                               rtol=1e-12)  # fmt: skip
+    pc = et.Params.ga_urban_maglev(lsm=halbach.LSMLift.ga_urban_maglev("constant"))
+    assert float(pc.wheel_gap) == 5e-3
+    assert float(et.Params.ga_urban_maglev(wheel_gap=4e-3).wheel_gap) == 4e-3
 
 
 @pytest.mark.parametrize("v0", [6.0, 9.0, 15.0])
@@ -27,7 +57,7 @@ def test_hurwitz_roots_equal_eigenvalues_and_closed_form(v0, b):
     m, M = P.magnets, float(P.mass)
     d = 1e-6
     D = lambda g, v: float(halbach.drag(m, g, v))  # noqa: E731
-    L = lambda g, v: float(halbach.lift(m, g, v))  # noqa: E731
+    L = lambda g, v: float(halbach.lift(m, g, v)) + _lsm_gap_law(g)  # noqa: E731
     D_v, D_g = (
         (D(gap, v0 + d) - D(gap, v0 - d)) / (2 * d),
         (D(gap + d, v0) - D(gap - d, v0)) / (2 * d),
@@ -39,6 +69,15 @@ def test_hurwitz_roots_equal_eigenvalues_and_closed_form(v0, b):
     want = [1.0, (D_v + b) / M, -L_g / M, ((D_v + b) * (-L_g) + D_g * L_v) / M**2]
     np.testing.assert_allclose(h["coeffs"], want, rtol=1e-5)
     assert bool(h["stable"]) == bool(np.all(eig.real < 0))
+    # the heave stiffness in the cubic is the Halbach one less the LSM's κ·F_LSM
+    k_halbach = -(L(gap + d, v0) - L(gap - d, v0)) / (2 * d) + KAPPA * _lsm_gap_law(gap)
+    hb_lift = lambda g: float(halbach.lift(m, g, v0))  # noqa: E731
+    np.testing.assert_allclose(-(hb_lift(gap + d) - hb_lift(gap - d)) / (2 * d), k_halbach,
+                               rtol=1e-5)  # fmt: skip
+    np.testing.assert_allclose(float(h["coeffs"][2]) * M, k_halbach - KAPPA * _lsm_gap_law(gap),
+                               rtol=1e-5)  # fmt: skip
+    # the equilibrium: Halbach lift + LSM attraction carry the weight
+    np.testing.assert_allclose(L(gap, v0), W_FULL, rtol=1e-10)
 
 
 def _growth_rate(v0, b, t1=120.0):
@@ -89,7 +128,7 @@ def runs():
 
 def test_takeoff_lifts_off_and_b_decides_oscillation(runs):
     t_lo = float(et.liftoff_time(P, t1=8.0))
-    assert 2.0 < t_lo < 3.5  # paper: about 2.9 s (our wheel clearance 5 mm, module docs)
+    assert 2.0 < t_lo < 3.5  # paper: about 2.9 s (our wheel clearance 2.94 mm, module docs)
     amp = {}
     for b, tr in runs.items():
         assert bool(tr.ok)
@@ -106,6 +145,13 @@ def test_work_energy_balance(runs):
         e = et.energy_balance(tr, et.Params.ga_urban_maglev(b=b))
         assert e["residual_rel"] < 1e-2
         assert e["dissipated_drag"] > 0 and e["work_thrust"] > e["delta_kinetic"] > 0
+        # the LSM attraction is conservative: its work is the fall of F_n e^{κ(g − g_n)}/κ
+        o = tr.outputs
+        g0, g1 = float(o["gap"][0]), float(o["gap"][-1])
+        exact = (_lsm_gap_law(g1) - _lsm_gap_law(g0)) / KAPPA
+        assert abs(exact) > 100.0  # J: the vehicle rises, the LSM does work on it
+        np.testing.assert_allclose(e["work_lsm"], exact, rtol=1e-2)
+        np.testing.assert_allclose(e["work_lsm_exact"], exact, rtol=1e-9)
 
 
 def test_gradients_through_wheel_contact_are_finite_and_match_fd():
@@ -124,13 +170,13 @@ def test_bad_input_and_reported_failure():
         drives.TakeOff(v_cruise=-9.0)
     with pytest.raises(ValueError, match="wheel_gap"):
         et.Params.ga_urban_maglev(wheel_gap=0.08)
-    with pytest.raises(ValueError, match="lsm_share"):
-        et.Params.ga_urban_maglev(lsm_share=1.5)
+    with pytest.raises(ValueError, match="decay"):
+        et.Params.ga_urban_maglev(lsm=halbach.LSMLift.ga_urban_maglev(decay=-1.0))
     with pytest.raises(ValueError, match="drop"):
         et.initial_state(P, drives.TakeOff(), drop=-1.0)
     with pytest.raises(TypeError, match="args"):
         et.vector_field(0.0, jnp.zeros(4), P)  # a bare Params is no longer the args
-    with pytest.raises(ValueError, match="load|v"):
+    with pytest.raises(ValueError, match="weight must lie"):
         et.levitated_gap(P, 0.5)  # too slow to levitate
     tr = et.run(P, drives.TakeOff(), t1=5.0, n_save=11, max_steps=20, throw=False)
     assert not bool(tr.ok)
@@ -159,3 +205,65 @@ def test_cruise_drive_starts_in_the_levitated_equilibrium():
     tr = et.run(P, drive, t1=1.0, n_save=3)
     np.testing.assert_allclose(np.asarray(tr.ys[-1, 2]), float(y0[2]), atol=1e-9)
     np.testing.assert_allclose(np.asarray(tr.ys[-1, 0]), float(y0[0]) + 9.0, atol=1e-6)
+
+
+def test_liftoff_at_the_quasi_static_liftoff_speed(runs):
+    """Lift-off where Halbach lift + LSM attraction at the wheel clearance carry the weight
+    (brentq on the force law; the heave on the stiff contact is quasi-static): the vehicle's
+    speed at the event is that speed, and the time is that speed over the commanded 1 m/s² plus
+    the start-up lag of eq. 21's position loop (a fraction of a second)."""
+    g = float(P.wheel_gap)
+    v_qs = brentq(lambda v: float(halbach.lift(P.magnets, g, v)) + _lsm_gap_law(g) - W_FULL,
+                  0.1, 20.0, xtol=1e-12)  # fmt: skip
+    t_lo = float(et.liftoff_time(P, t1=8.0))
+    tr = runs[0.0]
+    vx_lo = float(np.interp(t_lo, np.asarray(tr.ts), np.asarray(tr.outputs["vx"])))
+    assert abs(vx_lo / v_qs - 1.0) < 0.03, (vx_lo, v_qs)
+    assert abs(t_lo - v_qs / 1.0) < 0.25, (t_lo, v_qs)
+
+
+def _old_constant_lsm_model():
+    """The earlier model (LSM carrying 40 % of the weight at every gap, wheels touching at 5 mm,
+    M = 16 500 kg) written out independently: its vector field on (x, v, z, ż)."""
+    m = halbach.HalbachParams.ga_urban_maglev()
+    drive = drives.TakeOff()
+
+    def f(t, y, args):
+        x, v, z, vz = y
+        gap = 0.025 + z
+        x_des, _ = drive(t)
+        thrust = 0.5e6 * (x_des - x)
+        ax = (thrust - halbach.drag(m, gap, v)) / M_FULL
+        lsm = 0.4 * M_FULL * STANDARD_GRAVITY
+        wheel = wheel_force(gap - 5e-3, vz, 1e8, 1.3e6, 1e-4)
+        az = (halbach.lift(m, gap, v) + lsm + wheel) / M_FULL - STANDARD_GRAVITY
+        return jnp.stack([v, ax, vz, az])
+
+    return f
+
+
+def test_constant_lsm_law_reproduces_the_earlier_model():
+    """``lsm=LSMLift.ga_urban_maglev("constant")`` with the 5 mm wheels is the earlier
+    constant-40 % model: the same vector field, and the same lift-off time as an independent
+    re-implementation solved with the same settle-then-event recipe (and a different one from
+    the gap law's)."""
+    pc = et.Params.ga_urban_maglev(lsm=halbach.LSMLift.ga_urban_maglev("constant"), wheel_gap=5e-3)
+    f_old = _old_constant_lsm_model()
+    drive = drives.TakeOff()
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        y = jnp.asarray([rng.uniform(0, 5), rng.uniform(0, 9), rng.uniform(-0.022, -0.002),
+                         rng.uniform(-0.1, 0.1)])  # fmt: skip
+        t = rng.uniform(0, 12)
+        np.testing.assert_allclose(et.vector_field(t, y, (pc, drive, None)), f_old(t, y, None),
+                                   rtol=1e-12, atol=1e-12)  # fmt: skip
+    y0 = jnp.asarray([0.0, 0.0, 5e-3 - 0.025 + 1e-3, 0.0])  # 1 mm above the wheels, at rest
+    settled = simulate(f_old, y0, 0.5, n_save=2, rtol=1e-8, atol=1e-10, max_steps=200_000)
+    ev = lambda t, y, args: (0.025 + y[2] - 5e-3) - 1e-4  # noqa: E731
+    tr = simulate(f_old, settled.ys[-1], 10.0, t0=0.5, n_save=2, event=ev, rtol=1e-8,
+                  atol=1e-10, max_steps=200_000)  # fmt: skip
+    t_old = float(tr.event_time)
+    assert 2.0 < t_old < 3.5
+    t_new = float(et.liftoff_time(pc, t1=10.0))
+    np.testing.assert_allclose(t_new, t_old, rtol=1e-6)
+    assert abs(float(et.liftoff_time(P, t1=10.0)) - t_old) > 0.1  # the gap law differs

@@ -447,11 +447,14 @@ def test_open_bounds_the_class_accepts_run():
 
 
 def test_open_side_past_a_range_limit_is_refused():
+    # a nested field (dotted path) whose class bounds it: LSMLift.gap_nominal in [0, 50 mm]
     p = eds_takeoff.Params.ga_urban_maglev()
-    with pytest.raises(ValueError, match=r"free\['lsm_share'\].*open upper bound.*lsm_share must"):
-        tune.minimize(lambda q: q.lsm_share**2, p, free={"lsm_share": (0.1, None)})
-    with pytest.raises(ValueError, match=r"free\['lsm_share'\].*upper bound 1.0 admits"):
-        tune.minimize(lambda q: q.lsm_share**2, p, free={"lsm_share": (0.1, 1.0)})
+    free_open = {"lsm.gap_nominal": (0.01, None)}
+    match = r"free\['lsm.gap_nominal'\].*open upper bound.*gap_nominal"
+    with pytest.raises(ValueError, match=match):
+        tune.minimize(lambda q: q.lsm.gap_nominal**2, p, free=free_open)
+    with pytest.raises(ValueError, match=r"free\['lsm.gap_nominal'\].*upper bound 0.06 admits"):
+        tune.minimize(lambda q: q.lsm.gap_nominal**2, p, free={"lsm.gap_nominal": (0.01, 0.06)})
 
 
 def test_corner_of_the_box_past_an_ordering_limit_is_refused():

@@ -16,9 +16,14 @@ Forces on the vehicle:
 
 - Halbach lift and drag: :func:`maglev_jax.magnets.halbach.lift` / ``drag`` (whole-vehicle
   footprint, docs/PAPERS.md §1b).
-- LSM lift: the attraction of the LSM's iron teeth carries ``lsm_share`` (40 %) of the weight at
-  zero lateral offset, F_LSM = lsm_share·M·g (the curve fit ``halbach.lsm_lift`` is its change
-  with lateral offset, zero here: the surge–heave model has no lateral motion).
+- LSM lift: the attraction of the LSM's iron teeth on the vehicle's LSM poles, which grows as
+  the vehicle rises towards them (GA §2: 20 % of the full vehicle's weight at rest, 40 % at the
+  nominal 25 mm): ``halbach.lsm_attraction(lsm, gap)`` = F_n e^{κ(gap − 25 mm)}, F_n = 40 % of
+  16 500 kg·g, κ = 4π/λ = 31.4 1/m (:class:`maglev_jax.magnets.halbach.LSMLift`; its negative
+  heave stiffness κ·F_LSM enters the heave equation and the Hurwitz cubic). The curve fit
+  ``halbach.lsm_lift`` is its change with lateral offset, zero here (no lateral motion).
+  ``lsm=halbach.LSMLift.ga_urban_maglev("constant")`` is the earlier reading, 40 % at every
+  gap.
 - LSM thrust, GA eq. 21: F_m = a (x_des − x) + b (v_des − v), (x_des, v_des) = ``drive(t)``:
   a :class:`maglev_jax.drives.TakeOff` (from rest at ``accel`` to ``v_cruise``, then cruise:
   the GA take-off, ``control.propulsion.commanded_motion`` shifted by ``start``) or a
@@ -26,6 +31,13 @@ Forces on the vehicle:
 - Landing wheels: a unilateral contact below z_w (the z at which the wheels touch), modelled as
   a stiff spring–damper with a smooth positive part (``guideway.contact.wheel_force``), so
   diffrax integrates it with an adaptive step and gradients stay finite.
+
+*Wheel gap.* The paper does not give the clearance at which the wheels touch; the LSM law fixes
+it: at rest on the wheels the LSM carries 20 % of the weight (GA §2), which the gap law does at
+``halbach.lsm_rest_gap`` = 25 mm − ln 2/κ = 2.94 mm, the preset's ``wheel_gap`` (a field: change
+it freely; a constant LSM law has no such gap, and the preset then keeps our earlier 5 mm). The
+contact's static deflection under the remaining 80 % of the weight is 1.3 mm (k = 1e8 N/m), so
+the vehicle rests at a clearance of about 1.6 mm.
 
 State ``y = (x, v, z, ż)`` [m, m/s, m, m/s].
 
@@ -49,6 +61,7 @@ from ..control.propulsion import commanded_motion, lsm_thrust  # noqa: F401 - re
 from ..guideway.contact import wheel_force
 from ..magnets import halbach
 from ..simulate import Trajectory, simulate
+from ..vehicles import ga_urban_maglev as ga_vehicle
 
 __all__ = [
     "Params",
@@ -80,13 +93,12 @@ class Params(ParamModule):
     field)."""
 
     mass: jax.Array = eqx.field(converter=as_float)
-    """Vehicle mass M [kg] (16 500, GA §5.3)."""
+    """Vehicle mass M [kg] (16 500, the full vehicle: GA §2, §5.3)."""
     gravity: jax.Array = eqx.field(converter=as_float)
     """g [m/s²]."""
-    lsm_share: jax.Array = eqx.field(converter=as_float)
-    """Share of the weight carried by the LSM attraction [-] (0.4, GA §5.1)."""
     wheel_gap: jax.Array = eqx.field(converter=as_float)
-    """Upper air clearance at which the landing wheels touch [m] (our choice: 5 mm)."""
+    """Upper air clearance at which the landing wheels touch [m] (preset: the LSM's rest gap,
+    2.94 mm, where it carries 20 % of the weight, GA §2; module docstring)."""
     k_wheel: jax.Array = eqx.field(converter=as_float)
     """Total wheel contact stiffness [N/m]."""
     c_wheel: jax.Array = eqx.field(converter=as_float)
@@ -100,29 +112,47 @@ class Params(ParamModule):
     magnets: halbach.HalbachParams
     """Nested structure: the Halbach force law (:class:`~maglev_jax.magnets.halbach.HalbachParams`,
     whole-vehicle footprint; units on its fields)."""
+    lsm: halbach.LSMLift
+    """Nested structure: the LSM attraction against the gap
+    (:class:`~maglev_jax.magnets.halbach.LSMLift`, GA §2: 20 % of the full vehicle's weight at
+    rest, 40 % at 25 mm; units on its fields; its shares do not follow ``mass``)."""
 
     def __check_init__(self):
         for name in ("mass", "gravity", "k_wheel", "wheel_width"):
             check_positive(name, getattr(self, name))
         for name in ("c_wheel", "a", "b"):
             check_positive(name, getattr(self, name), allow_zero=True)
-        check_range("lsm_share", self.lsm_share, 0.0, 0.99)
         if is_concrete(self.wheel_gap):
             gmax = float(self.magnets.gap_max)
             check_range("wheel_gap", self.wheel_gap, 1e-4, gmax, unit="m")
 
     @classmethod
     def ga_urban_maglev(cls, **overrides) -> Params:
-        """GA values (M = 16 500 kg, LSM share 40 %, a = 0.5e6 N/m, b = 0; the GA command, 1 m/s²
-        to 9 m/s, is the drive ``drives.TakeOff()``) and our wheel contact: touching at 5 mm upper
-        clearance, 1e8 N/m (1 mm static deflection),
-        ζ ≈ 0.5 on the vehicle mass."""
+        """GA values (M = 16 500 kg, the full vehicle of ``vehicles.ga_urban_maglev``; the LSM
+        attraction growing with the gap, ``halbach.LSMLift.ga_urban_maglev()``, GA §2;
+        a = 0.5e6 N/m, b = 0; the GA command, 1 m/s² to 9 m/s, is the drive
+        ``drives.TakeOff()``) and our wheel contact: touching at the LSM's rest gap (2.94 mm
+        upper clearance, where it carries 20 % of the weight, GA §2; for a constant LSM law,
+        which has no rest gap, our earlier 5 mm: Source: assumed), 1e8 N/m (1.3 mm static
+        deflection), ζ ≈ 0.5 on the vehicle mass. Keyword overrides replace fields (``wheel_gap``
+        is computed from the ``lsm`` and ``gravity`` given, unless it is given itself)."""
         values = dict(
-            mass=16500.0, gravity=STANDARD_GRAVITY, lsm_share=0.4, wheel_gap=5e-3, k_wheel=1e8,
+            mass=ga_vehicle.total_mass("full"), gravity=STANDARD_GRAVITY, k_wheel=1e8,
             c_wheel=1.3e6, wheel_width=1e-4, a=0.5e6, b=0.0,
-            magnets=halbach.HalbachParams.ga_urban_maglev(),
+            magnets=halbach.HalbachParams.ga_urban_maglev(), lsm=halbach.LSMLift.ga_urban_maglev(),
         )  # fmt: skip
-        return cls(**{**values, **overrides})
+        values.update(overrides)
+        if "wheel_gap" not in values:
+            values["wheel_gap"] = _preset_wheel_gap(values["lsm"], values["gravity"])
+        return cls(**values)
+
+
+def _preset_wheel_gap(lsm: halbach.LSMLift, gravity) -> float:
+    # the LSM's rest gap (20 % of the full vehicle's weight, GA §2); 5 mm for a constant law
+    if float(np.asarray(lsm.decay)) == 0.0:
+        return 5e-3
+    weight = ga_vehicle.total_mass("full") * float(np.asarray(gravity))
+    return float(halbach.lsm_rest_gap(lsm, 0.2, weight))
 
 
 def _args(args) -> drives.Args:
@@ -136,7 +166,7 @@ def _forces(t, y, p: Params, drive):
     thrust = lsm_thrust(x, v, x_des, v_des, p.a, p.b)
     drag = halbach.drag(p.magnets, gap, v)
     lift = halbach.lift(p.magnets, gap, v)
-    lsm = p.lsm_share * p.mass * p.gravity
+    lsm = halbach.lsm_attraction(p.lsm, gap)
     wheel = wheel_force(gap - p.wheel_gap, vz, p.k_wheel, p.c_wheel, p.wheel_width)
     return {"thrust": thrust, "drag": drag, "lift": lift, "lsm_lift": lsm, "wheel": wheel,
             "gap": gap}  # fmt: skip
@@ -145,8 +175,9 @@ def _forces(t, y, p: Params, drive):
 def vector_field(t, y, args):
     """dy/dt for y = (x [m], vx [m/s], z [m], vz [m/s]) at time t [s], ``args =
     drives.Args(params, drive, None)`` (a 3-tuple is converted; else ``TypeError``): the surge
-    and heave equations of the module docstring (Halbach lift/drag of GA eqs. 9–10, LSM thrust
-    of GA eq. 21 on the drive's command, docs/PAPERS.md §1b–1c; wheel contact assumed)."""
+    and heave equations of the module docstring (Halbach lift/drag of GA eqs. 9–10, the LSM
+    attraction against the gap of GA §2, LSM thrust of GA eq. 21 on the drive's command,
+    docs/PAPERS.md §1b–1c; wheel contact assumed)."""
     p, drive, _ = _args(args)
     f = _forces(t, y, p, drive)
     ax = (f["thrust"] - f["drag"]) / p.mass
@@ -155,9 +186,9 @@ def vector_field(t, y, args):
 
 
 def outputs(t, y, args) -> dict:
-    """x, z [m], vx, vz [m/s], ax [m/s²], drag, lift (Halbach), lsm_lift, thrust, wheel [N],
-    gap [m] (``OUTPUTS``): the forces of :func:`vector_field` (GA eqs. 9–10, 21; docs/PAPERS.md
-    §1b–1c); ``args`` as there."""
+    """x, z [m], vx, vz [m/s], ax [m/s²], drag, lift (Halbach), lsm_lift (the LSM attraction at
+    the gap), thrust, wheel [N], gap [m] (``OUTPUTS``): the forces of :func:`vector_field` (GA
+    eqs. 9–10, 21, §2; docs/PAPERS.md §1b–1c); ``args`` as there."""
     p, drive, _ = _args(args)
     f = _forces(t, y, p, drive)
     return {
@@ -196,10 +227,10 @@ def initial_state(params: Params, drive, excitation=None, *, drop=1e-3) -> jax.A
 
 
 def levitated_gap(p: Params, v) -> jax.Array:
-    """Upper air clearance of the levitated equilibrium at speed v [m]: Halbach lift carries
-    (1 − lsm_share)·M·g (``halbach.equilibrium_gap``; GA eqs. 9–10 and the LSM's 40 % share,
-    docs/PAPERS.md §1b). ``v`` in [m/s]."""
-    return halbach.equilibrium_gap(p.magnets, v, (1.0 - p.lsm_share) * p.mass * p.gravity)
+    """Upper air clearance of the levitated equilibrium at speed v [m]: Halbach lift plus the
+    LSM attraction at the gap carry M·g (``halbach.levitated_gap``; GA eqs. 9–10 and GA §2's
+    LSM law, docs/PAPERS.md §1b). ``v`` in [m/s]; traced-safe (``vmap``/``grad``)."""
+    return halbach.levitated_gap(p.magnets, p.lsm, v, p.mass * p.gravity)
 
 
 def run(params: Params, drive, excitation=None, *, t1=None, n_save=3001, drop=1e-3,
@@ -223,6 +254,13 @@ def run(params: Params, drive, excitation=None, *, t1=None, n_save=3001, drop=1e
                     n_save=n_save, outputs=outputs, **kw)  # fmt: skip
 
 
+def _liftoff_event(t, y, args):
+    # clearance above the wheels' contact less the contact's smoothing width [m]; one function
+    # object, so that simulate's compiled solve is reused across calls
+    q = args.params
+    return (q.magnets.centred_gap + y[2] - q.wheel_gap) - q.wheel_width
+
+
 def liftoff_time(p: Params, drive=None, excitation=None, *, t1=15.0, drop=1e-3,
                  **kwargs) -> jax.Array:  # fmt: skip
     """The lift-off time [s] of a take-off along ``drive`` (default ``drives.TakeOff()``, the
@@ -237,14 +275,10 @@ def liftoff_time(p: Params, drive=None, excitation=None, *, t1=15.0, drop=1e-3,
     settle = run(p, drive, excitation, t1=0.5, n_save=2, drop=drop, **kwargs)
     y_settled = settle.ys[-1]
 
-    def ev(t, y, args):
-        q = args.params
-        return (q.magnets.centred_gap + y[2] - q.wheel_gap) - q.wheel_width
-
     kw = dict(rtol=1e-8, atol=1e-10, max_steps=200_000)
     kw.update(kwargs)
     traj = simulate(vector_field, y_settled, t1, t0=0.5, args=_args((p, drive, excitation)),
-                    n_save=2, event=ev, **kw)  # fmt: skip
+                    n_save=2, event=_liftoff_event, **kw)  # fmt: skip
     return traj.event_time
 
 
@@ -254,9 +288,12 @@ def energy_balance(traj: Trajectory, p: Params) -> dict:
     W_thrust = ∫F_m v dt must equal ΔKE + ΔPE_g + E_drag + E_wheel − W_lev, with KE = ½M(v² + ż²),
     PE_g = M g z, E_drag = ∫F_drag v dt (dissipated in the track), E_wheel = −∫F_w ż dt (stored in
     and dissipated by the wheel contact) and W_lev = ∫(F_lift + F_LSM) ż dt (the work of the
-    levitation forces on the heave motion). ``residual_rel`` is the mismatch relative to
-    W_thrust: a check of the integration and of the force bookkeeping at the save resolution
-    ([-]). Source: Newton's second law of the module docstring integrated against the velocities.
+    levitation forces on the heave motion). The LSM attraction is conservative, so its share of
+    W_lev, ``work_lsm`` = ∫F_LSM ż dt, equals the fall of its potential between the first and last
+    saved gaps, ``work_lsm_exact`` = (F_LSM(gap₁) − F_LSM(gap₀))/κ (F_n·Δgap for κ = 0), in
+    closed form. ``residual_rel`` is the mismatch of the balance relative to W_thrust: a check
+    of the integration and of the force bookkeeping at the save resolution ([-]). Source:
+    Newton's second law of the module docstring integrated against the velocities.
     """
     o = {k: np.asarray(v) for k, v in traj.outputs.items()}
     t = np.asarray(traj.ts)
@@ -266,6 +303,13 @@ def energy_balance(traj: Trajectory, p: Params) -> dict:
     e_drag = integ(o["drag"] * o["vx"])
     e_wheel = -integ(o["wheel"] * o["vz"])
     w_lev = integ((o["lift"] + o["lsm_lift"]) * o["vz"])
+    w_lsm = integ(o["lsm_lift"] * o["vz"])
+    kappa, f_n = float(p.lsm.decay), float(p.lsm.force_nominal)
+    gap0, gap1 = float(o["gap"][0]), float(o["gap"][-1])
+    if kappa == 0.0:
+        w_lsm_exact = f_n * (gap1 - gap0)
+    else:
+        w_lsm_exact = float(o["lsm_lift"][-1] - o["lsm_lift"][0]) / kappa
     ke = 0.5 * M * (o["vx"] ** 2 + o["vz"] ** 2)
     d_ke = float(ke[-1] - ke[0])
     d_pe = M * g * float(o["z"][-1] - o["z"][0])
@@ -277,6 +321,8 @@ def energy_balance(traj: Trajectory, p: Params) -> dict:
         "dissipated_drag": e_drag,
         "wheel_energy": e_wheel,
         "work_levitation": w_lev,
+        "work_lsm": w_lsm,
+        "work_lsm_exact": w_lsm_exact,
         "residual_rel": abs(w_thrust - rhs) / abs(w_thrust),
     }
 
@@ -284,7 +330,9 @@ def energy_balance(traj: Trajectory, p: Params) -> dict:
 def cruise_vector_field(p: Params, v0, b, gap0=None):
     """The cruise model of GA §5.2 as ``f(t, y, args)`` on y = (v [m/s], z [m], ż [m/s]), ``args``
     unused: thrust F0 + b (v0 − v) [N] with F0 the drag at the levitated equilibrium (gap0 [m],
-    default :func:`levitated_gap`), no position gain, wheels off. ``v0`` [m/s], ``b`` [N·s/m]."""
+    default :func:`levitated_gap`), no position gain, wheels off; the lift is the total, Halbach
+    plus the LSM attraction at the gap (``halbach.levitation_lift``). ``v0`` [m/s],
+    ``b`` [N·s/m]."""
     gap0 = levitated_gap(p, v0) if gap0 is None else gap0
     f0 = halbach.drag(p.magnets, gap0, v0)
 
@@ -293,7 +341,7 @@ def cruise_vector_field(p: Params, v0, b, gap0=None):
         gap = p.magnets.centred_gap + z
         thrust = f0 + b * (v0 - v)
         ax = (thrust - halbach.drag(p.magnets, gap, v)) / p.mass
-        az = (halbach.lift(p.magnets, gap, v)) / p.mass + p.lsm_share * p.gravity - p.gravity
+        az = halbach.levitation_lift(p.magnets, p.lsm, gap, v) / p.mass - p.gravity
         return jnp.stack([ax, vz, az])
 
     return f
@@ -302,7 +350,8 @@ def cruise_vector_field(p: Params, v0, b, gap0=None):
 def hurwitz(p: Params, v0, b) -> dict:
     r"""Surge–heave stability of the levitated cruise at speed v0 [m/s] with motor damping b
     [N·s/m] (GA eqs. 13–20): the vector field in (v, z, ż) — thrust F0 + b (v0 − v) holding the
-    equilibrium, wheels off, position gain left out as in the paper — linearised with
+    equilibrium, wheels off, position gain left out as in the paper; lift = Halbach + LSM
+    attraction, so the LSM's negative heave stiffness is in the cubic — linearised with
     ``jax.jacfwd`` (``lti.linearize``) at the levitated equilibrium, its characteristic cubic
     (``lti.characteristic_polynomial``, Faddeev–LeVerrier), the roots, the Hurwitz minors and
     the stable flag.
@@ -331,19 +380,23 @@ def hurwitz(p: Params, v0, b) -> dict:
 
 def critical_damping(p: Params, v0) -> dict:
     r"""The motor damping above which the cruise at v0 is stable, in closed form from the cubic
-    s³ + (D_v + b)/M s² − L_g/M s + [(D_v + b)(−L_g) + D_g L_v]/M² (D = drag, L = lift, subscripts
-    partial derivatives in v and gap at the equilibrium):
+    s³ + (D_v + b)/M s² − L_g/M s + [(D_v + b)(−L_g) + D_g L_v]/M² (D = drag, L = the total lift,
+    Halbach + LSM attraction, ``halbach.levitation_lift``; subscripts partial derivatives in v and
+    gap at the equilibrium; b in [N·s/m], v0 in [m/s]):
 
     - Δ1 > 0 ⟺ b > −∂D/∂v (gap held): the paper's eq. 20, ∂F_drag/∂v > ∂F_motor/∂v = −b;
     - the constant term > 0 ⟺ b > −dD/dv along the levitated equilibrium (gap following v),
-      = −∂D/∂v + ∂D/∂g·(∂L/∂v)/(∂L/∂g), the stricter of the two (∂D/∂g < 0, ∂L/∂v > 0, ∂L/∂g < 0);
+      = −∂D/∂v + ∂D/∂g·(∂L/∂v)/(∂L/∂g), the stricter of the two (∂D/∂g < 0, ∂L/∂v > 0, ∂L/∂g < 0:
+      the Halbach stiffness exceeds the LSM's negative stiffness κ·F_LSM);
     - Δ2 = −D_g L_v/M² > 0 always.
 
     Returns ``{"b_eq20_partial", "b_critical", "dD_dv", "dD_dgap", "dL_dv", "dL_dgap"}``."""
     gap0 = levitated_gap(p, v0)
     m = p.magnets
     D_v, D_g = jax.grad(halbach.drag, argnums=(2, 1))(m, gap0, jnp.asarray(v0, float))
-    L_v, L_g = jax.grad(halbach.lift, argnums=(2, 1))(m, gap0, jnp.asarray(v0, float))
+    L_v, L_g = jax.grad(lambda g, v: halbach.levitation_lift(m, p.lsm, g, v), argnums=(1, 0))(
+        gap0, jnp.asarray(v0, float)
+    )
     return {
         "b_eq20_partial": -D_v,
         "b_critical": jnp.maximum(-D_v, -(D_v - D_g * L_v / L_g)),
