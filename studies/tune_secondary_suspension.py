@@ -67,8 +67,10 @@ def k2_bounds(m2):
 
 @functools.cache
 def k1_by_speed() -> dict:
-    """The half-full vehicle's primary stiffness at each speed [N/m] (force law)."""
-    return {v: float(heave2dof.Params.ga_urban_maglev("half", speed=v).k1) for v in SPEEDS}
+    """The half-full vehicle's primary stiffness at each speed [N/m] (force law); evaluated
+    eagerly even when first called inside a trace."""
+    with jax.ensure_compile_time_eval():
+        return {v: float(heave2dof.Params.ga_urban_maglev("half", speed=v).k1) for v in SPEEDS}
 
 
 def per_speed(measure, params):

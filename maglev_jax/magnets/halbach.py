@@ -69,16 +69,16 @@ F_x = F_drag − F_m with the drag counted positive rearward).
 
 *A_fp.* The paper calls A_fp = 2.19 m² the "footprint area of the entire double Halbach array"
 without saying per magnet set or per vehicle. We read eqs. 9–10 as the force on the **whole
-vehicle** (all four magnet sets): with the arrays carrying 60 % of the 16 500 kg vehicle's weight
-(97.1 kN; the LSM carries 40 %), :func:`equilibrium_gap` gives gap = 21.75 mm at 9 m/s (the
-take-off cruise) and 23.30 mm at 20 m/s (the ride-study speed), within 3.5 mm of the nominal
-25 mm; the paper's six-dof model also applies "one eighth of the total forces" at each of eight
-points. Reading A_fp per set (4 × the force; ``A_fp=4 * 2.19``) puts the equilibrium at 27.83
-and 28.23 mm, equally near 25 mm, but needs 1.8× the weight at the centred position; it would
-however be the reading consistent with the paper's primary stiffness k1 = 2.728e7 N/m at
-20 m/s (eq. 8, a series combination with the support and track, so ≤ the magnetic stiffness):
-the whole-vehicle reading has a magnetic stiffness −∂F_lift/∂gap of only 1.50e7 N/m at the
-20 m/s equilibrium (1.22e7 N/m at 9 m/s), the per-set reading 5.87e7 N/m.
+vehicle** (all four magnet sets; the paper's six-dof model also applies "one eighth of the total
+forces" at each of eight points). With the LSM attraction of :class:`LSMLift` (GA §2),
+:func:`levitated_gap` puts the full vehicle at 21.15 mm at 9 m/s and 23.04 mm at 20 m/s, the
+half-full one at 25.71 mm at 20 m/s, and the take-off lifts off at 3.11 s (GA: about 2.9 s).
+Reading A_fp per set (``A_fp=4 * 2.19``) levitates near 29 mm and lifts off at 1.62 s. It is
+however the only reading consistent with the paper's primary stiffness k1 = 2.728e7 N/m at
+20 m/s (eq. 8, a series combination with the support and the track, so ≤ the magnetic
+stiffness): the whole-vehicle reading's levitation stiffness (Halbach less the LSM's negative
+stiffness) is 1.27e7 N/m at 20 m/s half full, the per-set reading's 5.63e7 N/m. We keep the
+whole-vehicle reading (docs/design-notes.md "One GA vehicle").
 
 *Transition speed.* We use τ = L/R = 0.24e-6 / 1.92e-5 = 0.0125 s (the value the paper prints
 for τ, and the ratio of its printed L and R), so v_t = λ/(2πτ) = 5.093 m/s. The paper's printed
