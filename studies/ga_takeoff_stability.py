@@ -134,6 +134,10 @@ def drag_speed(p, n):
     ld_inductrack = v / float(m.v_t) * (a + b) / (a - b)
     i_peak = int(np.argmax(drag))
     lev = v > v_lo
+    # held at the wheel clearance (a vehicle that could not lift): the fixed-gap drag, whose
+    # peak is at v_t exactly (halbach module docstring)
+    v_fixed = np.linspace(0.0, V_MAX_DRAG, 8 * n)
+    drag_fixed = np.asarray(halbach.drag(m, float(p.wheel_gap), v_fixed))
     with np.errstate(divide="ignore", invalid="ignore"):
         ld = np.where(v > 0, lift / drag, 0.0)
     ld_err = float(np.max(np.abs(ld[v > 0] / ld_inductrack[v > 0] - 1.0)))
@@ -144,6 +148,8 @@ def drag_speed(p, n):
         "declines_levitated": study.monotonic(list(drag[i_peak:]), increasing=False),
         "lift_to_drag_at": {f"{s:g}": float(np.interp(s, v, ld)) for s in LD_SPEEDS},
         "inductrack_rel_error": ld_err, "v_t": float(m.v_t),
+        "v_fixed": v_fixed, "drag_fixed": drag_fixed,
+        "v_peak_fixed_gap": float(v_fixed[int(np.argmax(drag_fixed))]),
     }  # fmt: skip
 
 
@@ -212,6 +218,8 @@ def plot_drag(out, runs, d):
     axes[0].plot(v[~lev], d["drag"][~lev] / 1e3, "C0-", lw=2, label="quasi-static, on the wheels")
     i0 = int(np.argmax(lev)) - 1  # the lift-off point starts the levitated branch
     axes[0].plot(v[i0:], d["drag"][i0:] / 1e3, "C1-", lw=2, label="quasi-static, levitated gap")
+    axes[0].plot(d["v_fixed"], d["drag_fixed"] / 1e3, "C0--", lw=1,
+                 label="held at the wheel clearance (peaks at v_t)")  # fmt: skip
     r = runs[B_VALUES[-1]]
     axes[0].plot(r["o"]["vx"], r["o"]["drag"] / 1e3, "k-", lw=0.7, alpha=0.7,
                  label=f"take-off simulation, b = {B_VALUES[-1]:.0f} N·s/m")  # fmt: skip
@@ -300,6 +308,7 @@ def run(args) -> dict:
         "liftoff_speed_quasi_static_vs_lsm_law": v_lo_vs_law,
         "drag_peak_speed_m_s": d["v_peak"],
         "drag_peak_N": d["drag_peak"],
+        "drag_peak_speed_fixed_gap_m_s": d["v_peak_fixed_gap"],
         "v_t_m_s": d["v_t"],
         "drag_rises_on_wheels": d["rises_on_wheels"],
         "drag_declines_levitated": d["declines_levitated"],
@@ -393,6 +402,13 @@ def headline(s: dict) -> list[study.Row]:
             note=f"at a fixed gap the drag peaks at v_t = {s['v_t_m_s']:.2f} m/s (Inductrack); "
             f"the levitated gap opens with speed fast enough that the drag already falls at "
             f"lift-off, {s['drag_peak_speed_m_s'] / s['v_t_m_s']:.2f} v_t",
+        ),
+        check(
+            "drag at a fixed gap peaks at v_t",
+            f"{s['drag_peak_speed_fixed_gap_m_s']:.3f} m/s at the wheel clearance, "
+            f"v_t = {s['v_t_m_s']:.3f} m/s",
+            abs(s["drag_peak_speed_fixed_gap_m_s"] / s["v_t_m_s"] - 1.0) <= 0.01,
+            "within 1 % (the speed grid's resolution)",
         ),
         holds(
             "drag declines with speed once levitated",

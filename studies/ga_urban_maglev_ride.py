@@ -314,6 +314,7 @@ def plot(r, s, path):
                             label=f"{NAMES[m]}, no pad: paper's √(ω·a22)")  # fmt: skip
         plotting.band_chart(ax, c, r["brms"][0, half, 0, j], color=COLORS[m], ls="--",
                             label=f"{NAMES[m]}, no pad: ISO 1/3-octave band RMS")  # fmt: skip
+    ax.set_ylabel("level [m/s²]")
     ax.set_title(f"The two level definitions (one vehicle; flat spectrum: "
                  f"{DEFINITION_RATIO:.2f}×)", fontsize=10)  # fmt: skip
     ax.set_ylim(1e-7, 30)
