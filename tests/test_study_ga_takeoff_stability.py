@@ -54,7 +54,8 @@ def test_ga_takeoff_stability_smoke(mod, tmp_path):
               "Hurwitz stability map confirmed by simulation"):  # fmt: skip
         assert q in names
     kinds = [r.kind for r in rows]
-    assert kinds.count(study.REPRODUCED) == 5 and kinds.count(study.OWN_CHECK) == 3
+    assert kinds.count(study.REPRODUCED) == 5 and kinds.count(study.OWN_CHECK) == 4
+    assert s["drag_peak_speed_fixed_gap_m_s"] == pytest.approx(s["v_t_m_s"], rel=0.01)
     by_name = {r.quantity: r for r in rows}
     for q in ("Hurwitz stability map confirmed by simulation",
               "drag builds up on the wheels and peaks at lift-off",
