@@ -94,8 +94,11 @@ def run(n_freq: int):
     omega = jnp.asarray(2 * np.pi * f_hz)
     omega_c = jnp.asarray(2 * np.pi * bands.center_hz)
 
-    params = [heave2dof.Params.ga_urban_maglev(load, speed=SPEED, k1=k1)
-              for k1 in K1_READINGS for load in LOADS]  # fmt: skip
+    params = [
+        heave2dof.Params.ga_urban_maglev(load, speed=SPEED, k1=k1)
+        for k1 in K1_READINGS
+        for load in LOADS
+    ]
     batch = jax.tree.map(lambda *x: jnp.stack(x), *params)
 
     def inputs_on(w):
@@ -133,13 +136,26 @@ def run(n_freq: int):
         lam = np.asarray(lti.poles(heave2dof.state_space(p)))
         modal[k1] = sorted(np.abs(lam[lam.imag > 0]) / (2 * np.pi))  # undamped natural freqs
     k1_table = np.asarray(
-        jax.vmap(lambda v: jnp.stack([
-            heave2dof.Params.ga_urban_maglev(load, speed=v).k1 for load in LOADS
-        ]))(jnp.asarray(K1_SPEEDS))
-    )  # (speed, load)  # fmt: skip
-    return dict(bands=bands, f_hz=f_hz, psd=psd, brms=brms, prms=prms, a_wk=a_wk, wz=wz,
-                peaks=peaks, modal=modal, k1_table=k1_table, t_eval=t_eval,
-                params={k1: params[k * len(LOADS) + 1] for k, k1 in enumerate(K1_READINGS)})  # fmt: skip
+        jax.vmap(
+            lambda v: jnp.stack(
+                [heave2dof.Params.ga_urban_maglev(load, speed=v).k1 for load in LOADS]
+            )
+        )(jnp.asarray(K1_SPEEDS))
+    )  # (speed, load)
+    return dict(
+        bands=bands,
+        f_hz=f_hz,
+        psd=psd,
+        brms=brms,
+        prms=prms,
+        a_wk=a_wk,
+        wz=wz,
+        peaks=peaks,
+        modal=modal,
+        k1_table=k1_table,
+        t_eval=t_eval,
+        params={k1: params[k * len(LOADS) + 1] for k, k1 in enumerate(K1_READINGS)},
+    )
 
 
 def by_case(values):
@@ -186,8 +202,10 @@ def claims(levels, iso, primary_band):
     pl, rw = ROUGHNESS.index("power_law"), ROUGHNESS.index("random_walk")
 
     def margin(T, pad):
-        return {m: float(np.min(iso[f"reduced_comfort_{T}h"] / levels[half, pad, j]))
-                for j, m in enumerate(ROUGHNESS)}  # fmt: skip
+        return {
+            m: float(np.min(iso[f"reduced_comfort_{T}h"] / levels[half, pad, j]))
+            for j, m in enumerate(ROUGHNESS)
+        }
 
     ratio = levels[half, 1, pl] / levels[half, 1, rw]
     return {
@@ -213,30 +231,38 @@ def summarise(r):
     centers = bands.center_hz
     iso = iso_curves(centers)
     out = {
-        "speed_m_s": SPEED, "sigma_m": SIGMA, "module_length_m": MODULE_LENGTH,
+        "speed_m_s": SPEED,
+        "sigma_m": SIGMA,
+        "module_length_m": MODULE_LENGTH,
         "pad_length_m": PAD_LENGTH,
         "definitions": {
             "paper_rms": "GA §3.1: a2(w) = sqrt(w * a22(w)) at the band centres, a22 in the "
-                         "paper's phi convention (ride.ga_rms_at): what Fig. 2 plots",
+            "paper's phi convention (ride.ga_rms_at): what Fig. 2 plots",
             "band_rms": "ISO 2631 1/3-octave band RMS (ride.band_rms)",
             "flat_spectrum_ratio": DEFINITION_RATIO,
         },
-    }  # fmt: skip
+    }
     for k, k1 in enumerate(K1_READINGS):
         peaks = r["peaks"][k1]
         primary_hz = max(peaks)
-        band = int(np.flatnonzero((bands.lower_hz <= primary_hz) & (primary_hz < bands.upper_hz))[0])
+        band = int(
+            np.flatnonzero((bands.lower_hz <= primary_hz) & (primary_hz < bands.upper_hz))[0]
+        )
         p = r["params"][k1]
         entry = {
-            "k1_n_m": float(p.k1), "m1_kg": float(p.m1), "m2_kg": float(p.m2),
-            "k2_n_m": float(p.k2), "c2_n_s_m": float(p.c2),
-            "peak_hz": peaks, "modal_hz": [float(x) for x in r["modal"][k1]],
+            "k1_n_m": float(p.k1),
+            "m1_kg": float(p.m1),
+            "m2_kg": float(p.m2),
+            "k2_n_m": float(p.k2),
+            "c2_n_s_m": float(p.c2),
+            "peak_hz": peaks,
+            "modal_hz": [float(x) for x in r["modal"][k1]],
             "primary_band_hz": bands.nominal_hz[band],
             "paper_rms_m_s2": table(r["prms"][k]),
             "band_rms_m_s2": table(r["brms"][k]),
             **claims(r["prms"][k], iso, band),
             "iso_band_rms": claims(r["brms"][k], iso, band),
-        }  # fmt: skip
+        }
         if k1 == "force_law":
             out.update(entry)
         else:
@@ -285,38 +311,70 @@ def plot(r, s, path):
         for T, shade in (("1h", "0.15"), ("8h", "0.55")):
             if T not in which:
                 continue
-            for key, ls, what in (("reduced_comfort", "--", "reduced comfort"),
-                                  ("fdp", ":", "fatigue-decreased proficiency")):  # fmt: skip
-                ax.loglog(c, iso[f"{key}_{T}"], color=shade, ls=ls, lw=1.3,
-                          label=f"ISO 2631 {what} {T[:-1]} h")  # fmt: skip
+            for key, ls, what in (
+                ("reduced_comfort", "--", "reduced comfort"),
+                ("fdp", ":", "fatigue-decreased proficiency"),
+            ):
+                ax.loglog(
+                    c,
+                    iso[f"{key}_{T}"],
+                    color=shade,
+                    ls=ls,
+                    lw=1.3,
+                    label=f"ISO 2631 {what} {T[:-1]} h",
+                )
 
     def fig2(ax, k, title):
         draw_iso(ax)
         for j, m in enumerate(ROUGHNESS):
-            plotting.band_chart(ax, c, r["prms"][k, half, 1, j], label=f"{NAMES[m]}, pad-averaged",
-                                color=COLORS[m])  # fmt: skip
-            plotting.band_chart(ax, c, r["prms"][k, half, 0, j], color=COLORS[m], ls=":",
-                                alpha=0.7, label=f"{NAMES[m]}, no pad averaging")  # fmt: skip
+            plotting.band_chart(
+                ax, c, r["prms"][k, half, 1, j], label=f"{NAMES[m]}, pad-averaged", color=COLORS[m]
+            )
+            plotting.band_chart(
+                ax,
+                c,
+                r["prms"][k, half, 0, j],
+                color=COLORS[m],
+                ls=":",
+                alpha=0.7,
+                label=f"{NAMES[m]}, no pad averaging",
+            )
         ax.set_ylabel("paper's RMS acceleration √(ω·a22) [m/s²]")
         ax.set_title(title, fontsize=10)
         ax.set_ylim(1e-6, 30)
 
     fig, axes = plt.subplots(2, 3, figsize=(18, 12))
     k1_fl = s["k1_n_m"]
-    fig2(axes[0, 0], 0, f"One GA vehicle (k1 = {k1_fl:.3g} N/m, force law), half full, "
-                        f"{SPEED:.0f} m/s")  # fmt: skip
+    fig2(
+        axes[0, 0],
+        0,
+        f"One GA vehicle (k1 = {k1_fl:.3g} N/m, force law), half full, {SPEED:.0f} m/s",
+    )
     fig2(axes[0, 1], 1, f"Eq. 8's k1 = {s['eq8']['k1_n_m']:.3g} N/m (GA Fig. 2's conditions)")
 
     ax = axes[0, 2]
     draw_iso(ax, which=("1h",))
     for j, m in enumerate(ROUGHNESS):
-        plotting.band_chart(ax, c, r["prms"][0, half, 0, j], color=COLORS[m],
-                            label=f"{NAMES[m]}, no pad: paper's √(ω·a22)")  # fmt: skip
-        plotting.band_chart(ax, c, r["brms"][0, half, 0, j], color=COLORS[m], ls="--",
-                            label=f"{NAMES[m]}, no pad: ISO 1/3-octave band RMS")  # fmt: skip
+        plotting.band_chart(
+            ax,
+            c,
+            r["prms"][0, half, 0, j],
+            color=COLORS[m],
+            label=f"{NAMES[m]}, no pad: paper's √(ω·a22)",
+        )
+        plotting.band_chart(
+            ax,
+            c,
+            r["brms"][0, half, 0, j],
+            color=COLORS[m],
+            ls="--",
+            label=f"{NAMES[m]}, no pad: ISO 1/3-octave band RMS",
+        )
     ax.set_ylabel("level [m/s²]")
-    ax.set_title(f"The two level definitions (one vehicle; flat spectrum: "
-                 f"{DEFINITION_RATIO:.2f}×)", fontsize=10)  # fmt: skip
+    ax.set_title(
+        f"The two level definitions (one vehicle; flat spectrum: {DEFINITION_RATIO:.2f}×)",
+        fontsize=10,
+    )
     ax.set_ylim(1e-7, 30)
 
     ax = axes[1, 0]
@@ -324,17 +382,27 @@ def plot(r, s, path):
     for i, load in enumerate(LOADS):
         for j, m in enumerate(ROUGHNESS):
             aw = s["wk_rms_m_s2"][load]["pad_averaged"][m] * 1e3
-            plotting.band_chart(ax, c, r["prms"][0, i, 1, j], color=f"C{i + 4}",
-                                ls="-" if j == 0 else "--",
-                                label=f"{load}, {m.replace('_', ' ')} (a_w,Wk = {aw:.1f} mm/s²)")  # fmt: skip
+            plotting.band_chart(
+                ax,
+                c,
+                r["prms"][0, i, 1, j],
+                color=f"C{i + 4}",
+                ls="-" if j == 0 else "--",
+                label=f"{load}, {m.replace('_', ' ')} (a_w,Wk = {aw:.1f} mm/s²)",
+            )
     ax.set_ylabel("paper's RMS acceleration √(ω·a22) [m/s²]")
     ax.set_title("Load cases (one vehicle, pad-averaged): empty, half, full", fontsize=10)
     ax.set_ylim(1e-6, 30)
 
     ax = axes[1, 1]
     for j, load in enumerate(LOADS):
-        ax.plot(K1_SPEEDS, r["k1_table"][:, j] / 1e7, "o-", color=f"C{j + 4}",
-                label=f"{load} (Halbach + LSM force law)")  # fmt: skip
+        ax.plot(
+            K1_SPEEDS,
+            r["k1_table"][:, j] / 1e7,
+            "o-",
+            color=f"C{j + 4}",
+            label=f"{load} (Halbach + LSM force law)",
+        )
     ax.plot([20.0], [s["eq8_k1_n_m"] / 1e7], "k*", ms=14, label="GA eq. 8, 20 m/s (printed)")
     ax.set_xlabel("speed [m/s]")
     ax.set_ylabel("primary stiffness k1 [1e7 N/m]")
@@ -346,22 +414,34 @@ def plot(r, s, path):
     f = r["f_hz"]
     for j, m in enumerate(ROUGHNESS):
         for k, ls in ((0, "-"), (1, ":")):
-            ax.loglog(f, r["psd"][k, half, 1, j] * 2 * np.pi, color=COLORS[m], ls=ls,
-                      label=f"{NAMES[m]}, pad-averaged, {K1_READINGS[k]}")  # fmt: skip
+            ax.loglog(
+                f,
+                r["psd"][k, half, 1, j] * 2 * np.pi,
+                color=COLORS[m],
+                ls=ls,
+                label=f"{NAMES[m]}, pad-averaged, {K1_READINGS[k]}",
+            )
     for pk in s["peak_hz"]:
         ax.axvline(pk, color="0.5", lw=0.8)
-        ax.annotate(f"{pk:.2f} Hz", (pk, 1.0), xytext=(3, 0), textcoords="offset points",
-                    rotation=90, fontsize=8, va="top")  # fmt: skip
+        ax.annotate(
+            f"{pk:.2f} Hz",
+            (pk, 1.0),
+            xytext=(3, 0),
+            textcoords="offset points",
+            rotation=90,
+            fontsize=8,
+            va="top",
+        )
     ax.set_xlabel("frequency [Hz]")
     ax.set_ylabel("car-body acceleration PSD, one-sided [(m/s²)²/Hz]")
-    ax.set_title("Half-full vehicle: acceleration PSD (one-vehicle resonances marked)",
-                 fontsize=10)  # fmt: skip
+    ax.set_title("Half-full vehicle: acceleration PSD (one-vehicle resonances marked)", fontsize=10)
     ax.set_ylim(1e-9, 3.0)
     ax.grid(True, which="both", alpha=0.3)
     for ax in axes.ravel():
         if ax.get_legend_handles_labels()[0]:
-            ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2,
-                      frameon=False)  # fmt: skip
+            ax.legend(
+                fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2, frameon=False
+            )
     return plotting.save(fig, path)
 
 
@@ -374,36 +454,53 @@ def run_study(args) -> dict:
     print(f"GA Urban Maglev ride quality at {SPEED:.0f} m/s (half-full unless stated)")
     for key, name in (("force_law", "one vehicle"), ("eq8", "eq. 8's k1")):
         e = s if key == "force_law" else s["eq8"]
-        print(f"  {name}: k1 = {e['k1_n_m']:.4g} N/m, m1 = {e['m1_kg']:.0f} kg, "
-              f"m2 = {e['m2_kg']:.0f} kg; resonances {', '.join(f'{x:.2f}' for x in e['peak_hz'])}"
-              " Hz   [paper ~0.9 and ~11 Hz]")  # fmt: skip
-        print("    paper's level: ISO 1 h margin no pad "
-              + ", ".join(f"{m} {v:.3g}" for m, v in e["margin_iso1h_no_pad"].items())
-              + "; pad-averaged 1 h " + ", ".join(f"{v:.3g}" for v in e["margin_iso1h"].values())
-              + ", 8 h " + ", ".join(f"{v:.3g}" for v in e["margin_iso8h"].values())
-              + f"; pad reduction ({e['primary_band_hz']} Hz band) "
-              + ", ".join(f"{v:.3g}x" for v in e["pad_reduction"].values()))  # fmt: skip
+        print(
+            f"  {name}: k1 = {e['k1_n_m']:.4g} N/m, m1 = {e['m1_kg']:.0f} kg, "
+            f"m2 = {e['m2_kg']:.0f} kg; resonances {', '.join(f'{x:.2f}' for x in e['peak_hz'])}"
+            " Hz   [paper ~0.9 and ~11 Hz]"
+        )
+        print(
+            "    paper's level: ISO 1 h margin no pad "
+            + ", ".join(f"{m} {v:.3g}" for m, v in e["margin_iso1h_no_pad"].items())
+            + "; pad-averaged 1 h "
+            + ", ".join(f"{v:.3g}" for v in e["margin_iso1h"].values())
+            + ", 8 h "
+            + ", ".join(f"{v:.3g}" for v in e["margin_iso8h"].values())
+            + f"; pad reduction ({e['primary_band_hz']} Hz band) "
+            + ", ".join(f"{v:.3g}x" for v in e["pad_reduction"].values())
+        )
         b = e["iso_band_rms"]
-        print("    ISO band RMS : ISO 1 h margin no pad "
-              + ", ".join(f"{m} {v:.3g}" for m, v in b["margin_iso1h_no_pad"].items())
-              + "; pad-averaged 1 h " + ", ".join(f"{v:.3g}" for v in b["margin_iso1h"].values()))  # fmt: skip
+        print(
+            "    ISO band RMS : ISO 1 h margin no pad "
+            + ", ".join(f"{m} {v:.3g}" for m, v in b["margin_iso1h_no_pad"].items())
+            + "; pad-averaged 1 h "
+            + ", ".join(f"{v:.3g}" for v in b["margin_iso1h"].values())
+        )
     rr = s["roughness_model_ratio"]
-    print(f"  power law / random walk (paper's level): geometric mean {rr['geometric_mean']:.1f}x, "
-          f"{min(rr['by_band']):.1f}-{max(rr['by_band']):.1f}x, of the peaks "
-          f"{rr['of_peaks']:.1f}x   [paper: an order of magnitude]")  # fmt: skip
-    print(f"  paper's level / band RMS (smooth spectrum): {s['definition_ratio_measured']:.3f} "
-          f"(flat-spectrum value {DEFINITION_RATIO:.3f})")  # fmt: skip
+    print(
+        f"  power law / random walk (paper's level): geometric mean {rr['geometric_mean']:.1f}x, "
+        f"{min(rr['by_band']):.1f}-{max(rr['by_band']):.1f}x, of the peaks "
+        f"{rr['of_peaks']:.1f}x   [paper: an order of magnitude]"
+    )
+    print(
+        f"  paper's level / band RMS (smooth spectrum): {s['definition_ratio_measured']:.3f} "
+        f"(flat-spectrum value {DEFINITION_RATIO:.3f})"
+    )
     print("  k1 [1e7 N/m] by speed:   " + "  ".join(f"{v:>5g}" for v in K1_SPEEDS))
     for load in LOADS:
-        print(f"    {load:6s}                " + "  ".join(
-            f"{x / 1e7:5.3f}" for x in s["k1_by_speed"][load].values()))  # fmt: skip
+        print(
+            f"    {load:6s}                "
+            + "  ".join(f"{x / 1e7:5.3f}" for x in s["k1_by_speed"][load].values())
+        )
     print("  pad-averaged, random walk / power law (one vehicle):")
     print("    load    Wk a_w 0.05-120 Hz [m/s²]   Sperling Wz")
     for load in LOADS:
         w = s["wk_rms_m_s2"][load]["pad_averaged"]
         z = s["sperling_wz"][load]["pad_averaged"]
-        print(f"    {load:6s}  {w['random_walk']:.4f} / {w['power_law']:.4f}"
-              f"             {z['random_walk']:.2f} / {z['power_law']:.2f}")  # fmt: skip
+        print(
+            f"    {load:6s}  {w['random_walk']:.4f} / {w['power_law']:.4f}"
+            f"             {z['random_walk']:.2f} / {z['power_law']:.2f}"
+        )
     print(f"  full smoother than empty in every 1-80 Hz band: {s['full_smoother_than_empty']}")
     print(f"  wrote {args.out / 'ga_urban_maglev_ride.png'} and {args.out / 'summary.json'}")
     return s
@@ -443,8 +540,7 @@ def level_rows(e: dict, which: str, note: str = "") -> list[study.Row]:
         holds(
             "pad-averaged vehicle below the ISO 1 h reduced-comfort limit" + tag,
             "well below (§3.4)",
-            f"margin {min(pad.values()):.3g}× (power law; random walk "
-            f"{pad['random_walk']:.3g}×)",
+            f"margin {min(pad.values()):.3g}× (power law; random walk {pad['random_walk']:.3g}×)",
             min(pad.values()) > 1.0,
             "margin > 1 (paper's level)",
         ),
@@ -466,15 +562,34 @@ def headline(s: dict) -> list[study.Row]:
     k1_20 = s["k1_by_speed"]["half"]["20"]
     rows = [
         near("secondary resonance", "~0.9 Hz (§3.3; '~1 Hz' in §3.4)", 0.9, 0.1, peaks[0], "Hz"),
-        near("primary resonance (one vehicle)", "~11 Hz (§3.3, §3.4)", 11.0, 1.0, peaks[1], "Hz",
-             note="k1 from the Halbach + LSM force law at 20 m/s"),  # fmt: skip
-        near("primary resonance (eq. 8's k1)", "~11 Hz (§3.3, §3.4)", 11.0, 1.0,
-             eq8["peak_hz"][1], "Hz", note="k1 = 2.728e7 N/m as printed, m1 = 4 860 kg"),  # fmt: skip
-        study.rel("primary stiffness at 20 m/s, half full: force law vs eq. 8", s["eq8_k1_n_m"],
-                  k1_20, 0.2, "N/m",
-                  note="eq. 8 is the magnetic spring in series with the support and track, so "
-                       "at most the magnetic stiffness; the force law gives less: they cannot "
-                       "both hold (docs/design-notes.md 'One GA vehicle')"),  # fmt: skip
+        near(
+            "primary resonance (one vehicle)",
+            "~11 Hz (§3.3, §3.4)",
+            11.0,
+            1.0,
+            peaks[1],
+            "Hz",
+            note="k1 from the Halbach + LSM force law at 20 m/s",
+        ),
+        near(
+            "primary resonance (eq. 8's k1)",
+            "~11 Hz (§3.3, §3.4)",
+            11.0,
+            1.0,
+            eq8["peak_hz"][1],
+            "Hz",
+            note="k1 = 2.728e7 N/m as printed, m1 = 4 860 kg",
+        ),
+        study.rel(
+            "primary stiffness at 20 m/s, half full: force law vs eq. 8",
+            s["eq8_k1_n_m"],
+            k1_20,
+            0.2,
+            "N/m",
+            note="eq. 8 is the magnetic spring in series with the support and track, so "
+            "at most the magnetic stiffness; the force law gives less: they cannot "
+            "both hold (docs/design-notes.md 'One GA vehicle')",
+        ),
         *level_rows(s, "one vehicle"),
     ]
     sep = s["roughness_model_ratio"]
@@ -509,12 +624,21 @@ def headline(s: dict) -> list[study.Row]:
             abs(s["definition_ratio_measured"] / DEFINITION_RATIO - 1) < 0.05,
             f"within 5 % of √(2π/(10^0.05 − 10^−0.05)) = {DEFINITION_RATIO:.3f}",
         ),
-        ours_only("ISO 1 h margin by ISO band RMS, no pad averaging (one vehicle)",
-                  min(iso["margin_iso1h_no_pad"].values()), "×"),  # fmt: skip
-        ours_only("ISO 1 h margin by ISO band RMS, pad-averaged (one vehicle)",
-                  min(iso["margin_iso1h"].values()), "×"),  # fmt: skip
-        ours_only("Wk RMS, half load, pad-averaged (random walk)",
-                  s["wk_rms_m_s2"]["half"]["pad_averaged"]["random_walk"], "m/s²"),  # fmt: skip
+        ours_only(
+            "ISO 1 h margin by ISO band RMS, no pad averaging (one vehicle)",
+            min(iso["margin_iso1h_no_pad"].values()),
+            "×",
+        ),
+        ours_only(
+            "ISO 1 h margin by ISO band RMS, pad-averaged (one vehicle)",
+            min(iso["margin_iso1h"].values()),
+            "×",
+        ),
+        ours_only(
+            "Wk RMS, half load, pad-averaged (random walk)",
+            s["wk_rms_m_s2"]["half"]["pad_averaged"]["random_walk"],
+            "m/s²",
+        ),
     ]
     return rows
 

@@ -70,9 +70,11 @@ def test_ga_headline_rows_of_the_run(mod, ga):
     rows = mod.headline(s)
     assert all(r.kind in study.KINDS for r in rows)
     names = [r.quantity for r in rows]
-    for claim in ("without pad averaging the peak is above the ISO 1 h limit",
-                  "pad averaging lowers the peak about 10×",
-                  "the two roughness models about 10× apart"):  # fmt: skip
+    for claim in (
+        "without pad averaging the peak is above the ISO 1 h limit",
+        "pad averaging lowers the peak about 10×",
+        "the two roughness models about 10× apart",
+    ):
         hits = [r for r in rows if r.quantity.startswith(claim)]
         assert hits and all(r.kind == study.REPRODUCED for r in hits), claim
     assert "primary resonance (eq. 8's k1)" in names
@@ -93,10 +95,15 @@ def _ga_summary(no_pad_margin, geo_mean):
         "peak_hz": [0.95, 8.15],
         "k1_by_speed": {"half": {"20": 1.27e7}},
         "eq8_k1_n_m": 2.728e7,
-        "roughness_model_ratio": {"by_band": [3.3, 45.0, 422.0], "geometric_mean": geo_mean,
-                                  "of_peaks": 4.2},  # fmt: skip
-        "iso_band_rms": {"margin_iso1h_no_pad": {"power_law": 2.5},
-                         "margin_iso1h": {"power_law": 11.7}},  # fmt: skip
+        "roughness_model_ratio": {
+            "by_band": [3.3, 45.0, 422.0],
+            "geometric_mean": geo_mean,
+            "of_peaks": 4.2,
+        },
+        "iso_band_rms": {
+            "margin_iso1h_no_pad": {"power_law": 2.5},
+            "margin_iso1h": {"power_law": 11.7},
+        },
         "definition_ratio_measured": 5.17,
         "wk_rms_m_s2": {"half": {"pad_averaged": {"random_walk": 0.01}}},
         "full_smoother_than_empty": True,

@@ -74,6 +74,7 @@ STATES = ("magnet_disp", "carbody_disp", "magnet_vel", "carbody_vel")
 INPUTS = ("guideway", "guideway_rate")
 OUTPUTS = ("carbody_acc", "carbody_disp", "gap", "stroke")
 
+
 class Params(ParamModule):
     r"""Parameters of the two-dof heave model (GA Urban Maglev eqs. 5, 8; docs/PAPERS.md §1a). Every
     field is a float array (differentiable).

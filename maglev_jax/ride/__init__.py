@@ -14,9 +14,9 @@ from . import iso2631, spectra, sperling
 from .spectra import (
     Bands,
     band_rms,
+    ga_rms_at,
     psd_per_hz,
     psd_per_rad_s,
-    ga_rms_at,
     response_psd,
     rms,
     third_octave_bands,
