@@ -117,3 +117,13 @@ def test_bad_input_names_the_argument():
         heave2dof.Params.ga_urban_maglev(k1="measured")
     with pytest.raises(ValueError, match="decay"):
         hb.LSMLift(force_nominal=1.0, gap_nominal=0.025, decay=-1.0)
+
+
+def test_traced_speed_too_slow_to_levitate_raises_at_run_time():
+    """A vmap over speeds that includes one the vehicle cannot levitate at (1 m/s: lift-off is
+    near 3 m/s) never returns a plausible k1 (docs/errors.md: raise, or NaN under
+    EQX_ON_ERROR=nan)."""
+    f = jax.jit(jax.vmap(lambda v: heave2dof.Params.ga_urban_maglev("half", speed=v).k1))
+    assert np.all(np.isfinite(f(jnp.asarray([10.0, 20.0]))))
+    with pytest.raises(Exception, match="levitated_gap"):
+        jax.block_until_ready(f(jnp.asarray([1.0, 20.0])))

@@ -125,6 +125,7 @@ from .._checks import (
     check_positive,
     check_range,
     is_concrete,
+    runtime_check,
 )
 from .._params import ParamModule
 from ..constants import STANDARD_GRAVITY
@@ -499,7 +500,10 @@ def levitated_gap(params: HalbachParams, lsm: LSMLift, v, weight) -> jax.Array:
     Concrete arguments are checked: ``ValueError`` naming ``v`` at v = 0 (no Halbach lift at
     rest), naming ``weight`` where no gap in [0, 2(h − d_tr)] carries it, and naming ``lsm``
     where the equilibrium is statically unstable (the LSM's negative stiffness exceeds the
-    Halbach stiffness). Traced arguments are not checked (the gap is then out of range or NaN).
+    Halbach stiffness). Traced arguments (a ``vmap`` over speeds) get the same conditions as a
+    run-time check (``equinox.error_if``, docs/errors.md): a speed at which the vehicle cannot
+    levitate raises at run time, or gives NaN under ``EQX_ON_ERROR=nan`` — never a gap (or a
+    stiffness from it) outside the force law's range.
     """
     v, weight = as_float(v), as_float(weight)
     check_finite("v", v)
@@ -520,6 +524,12 @@ def levitated_gap(params: HalbachParams, lsm: LSMLift, v, weight) -> jax.Array:
     g_star = jax.lax.stop_gradient(_levitated_gap_raw(params, lsm, v, weight))
     slope = jax.lax.stop_gradient(_levitation_slope(params, lsm, g_star, v))
     gap = g_star - (levitation_lift(params, lsm, g_star, v) - weight) / slope
+    if not is_concrete(gap):
+        bad = ~jnp.isfinite(gap) | (gap < 0) | (gap > params.gap_max) | (slope >= 0)
+        return runtime_check(
+            gap, bad, "levitated_gap: no stable levitated equilibrium in [0, 2(h - d_tr)] for "
+            "this speed v [m/s] and weight [N] (too slow to levitate, or v = 0)"
+        )  # fmt: skip
     if is_concrete(gap):
         gg, ss = np.asarray(gap), np.asarray(slope)
         if np.any(~np.isfinite(gg)) or np.any(gg < 0) or np.any(gg > float(params.gap_max)):
