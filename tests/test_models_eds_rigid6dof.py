@@ -11,8 +11,9 @@ import pytest
 from maglev_jax import drives, guideway, ride
 from maglev_jax.magnets import halbach
 from maglev_jax.models import eds_rigid6dof as m
-from maglev_jax.models import eds_takeoff, heave2dof
+from maglev_jax.models import heave2dof
 from maglev_jax.simulate import simulate
+from maglev_jax.vehicles import ga_urban_maglev as ga_vehicle
 
 V = 20.0
 P = m.Params.ga_urban_maglev()
@@ -33,7 +34,7 @@ def point_x(p):
 # ---------------------------------------------------------------------------------------------
 
 
-def test_equilibrium_forces_balance_and_gap_matches_halbach_and_surge_heave_model():
+def test_equilibrium_forces_balance_and_gap_matches_the_vehicles_levitated_gap():
     y = m.equilibrium(P, V)
     args = (P, drives.ConstantSpeed(V), None)
     dy = np.asarray(m.vector_field(0.0, y, args))
@@ -41,16 +42,29 @@ def test_equilibrium_forces_balance_and_gap_matches_halbach_and_surge_heave_mode
     np.testing.assert_allclose(dy[[0, 6]], V, rtol=1e-14)  # both bodies cruise at V
     out = m.outputs(0.0, y, args)
     weight = float(P.mass * P.gravity)
-    np.testing.assert_allclose(out["lift"], 0.6 * weight, rtol=1e-12)  # LSM carries 40 %
+    np.testing.assert_allclose(out["lift"] + out["lsm_lift"], weight, rtol=1e-12)
     np.testing.assert_allclose(out["thrust"], out["drag"], rtol=1e-12)
     gap = np.asarray(out["gap"])
     np.testing.assert_allclose(gap, gap[0], rtol=1e-14)  # level: all eight points alike
-    ref = halbach.equilibrium_gap(P.halbach, V, 0.6 * weight)
-    np.testing.assert_allclose(gap[0], ref, rtol=1e-12)
-    surge_heave = eds_takeoff.levitated_gap(eds_takeoff.Params.ga_urban_maglev(), V)
-    np.testing.assert_allclose(gap[0], surge_heave, rtol=1e-12)
-    assert abs(gap[0] - 0.025) < 3.5e-3  # near the nominal 25 mm (23.30 mm)
+    # the one GA vehicle's levitated gap (full load), computed by vehicles.ga_urban_maglev
+    np.testing.assert_allclose(gap[0], ga_vehicle.levitated_gap(V, "full"), rtol=1e-10)
+    # GA §2: the LSM attraction is 40 % of the full vehicle's weight at 25 mm, less below it
+    lsm_share = float(out["lsm_lift"]) / (16500.0 * float(P.gravity))
+    np.testing.assert_allclose(lsm_share, 0.4 * np.exp(4 * np.pi / 0.4 * (gap[0] - 0.025)))
+    assert abs(gap[0] - 0.025) < 3.5e-3  # near the nominal 25 mm (23.04 mm)
     assert float(out["wheel"]) < 1e-60  # wheels clear
+
+
+def test_lsm_lift_follows_the_mean_gap_at_each_end():
+    """Pitch the frame: the front points' gaps close, the rear ones open; each LSM point's
+    attraction is half the vehicle's law at the mean gap of its end's four points."""
+    y = m.equilibrium(P, V).at[4].add(1e-3)  # nose down 1 mrad
+    out = m.outputs(0.0, y, (P, drives.ConstantSpeed(V), None))
+    gap = np.asarray(out["gap"])
+    front, rear = gap[:4].mean(), gap[4:].mean()
+    assert front < rear
+    expected = 0.5 * sum(float(halbach.lsm_attraction(P.lsm, g)) for g in (front, rear))
+    np.testing.assert_allclose(out["lsm_lift"], expected, rtol=1e-12)
 
 
 def test_magnetic_heave_stiffness_is_the_linearised_frame_heave_stiffness():
@@ -61,10 +75,16 @@ def test_magnetic_heave_stiffness_is_the_linearised_frame_heave_stiffness():
     np.testing.assert_allclose(
         -A[iz, 2] * float(P.m_frame), k + 4 * float(P.k_secondary[2]), rtol=1e-9
     )
-    eps = 1e-7  # central difference of the lift law itself
+    eps = 1e-7  # central difference of the force laws themselves (Halbach + LSM)
     g0 = float(P.halbach.centred_gap + m.equilibrium(P, V)[2])
-    fd = -(halbach.lift(P.halbach, g0 + eps, V) - halbach.lift(P.halbach, g0 - eps, V)) / (2 * eps)
-    np.testing.assert_allclose(k, fd, rtol=1e-7)
+
+    def total(g):
+        return halbach.lift(P.halbach, g, V) + halbach.lsm_attraction(P.lsm, g)
+
+    np.testing.assert_allclose(k, -(total(g0 + eps) - total(g0 - eps)) / (2 * eps), rtol=1e-7)
+    # the LSM's negative stiffness lowers it below the Halbach arrays' own
+    kh = -(halbach.lift(P.halbach, g0 + eps, V) - halbach.lift(P.halbach, g0 - eps, V)) / (2 * eps)
+    assert k < kh
 
 
 # ---------------------------------------------------------------------------------------------
@@ -98,9 +118,9 @@ def closed_form_secondary(p):
     }
 
 
-@pytest.mark.parametrize("base", ["frame", "carbody"])
-def test_secondary_frequencies_match_closed_form(base):
-    p = m.Params.ga_urban_maglev(base=base)
+@pytest.mark.parametrize("load", ["full", "half", "empty"])
+def test_secondary_frequencies_match_closed_form(load):
+    p = m.Params.ga_urban_maglev(load)
     f = m.secondary_frequencies(p)
     ref = closed_form_secondary(p)
     for name, value in ref.items():
@@ -109,11 +129,42 @@ def test_secondary_frequencies_match_closed_form(base):
     np.testing.assert_allclose(
         f["damping_ratio"]["bounce"], 4 * cz / (2 * np.sqrt(4 * kz * mc)), rtol=1e-9
     )
-    if base == "frame":  # GA §5.3: "a nominal natural frequency of 1 Hz and 30 % damping"
-        assert 0.9 < f["bounce"] < 1.0 and 0.25 < f["damping_ratio"]["bounce"] < 0.32
-        assert all(0.4 < f[k] < 1.7 for k in ("surge_pitch_1", "sway_roll_1", "sway_roll_2"))
-    else:
-        np.testing.assert_allclose(f["bounce"], 0.708, atol=1e-3)
+    # GA §5.3: eight springs 57 600 N/m and dampers 5 500 N·s/m on the 11 640 kg sprung mass
+    # (6 800 car body + 4 840 base) give "a nominal natural frequency of 1 Hz and 30 % damping";
+    # lighter loads are levelled to the same frequency
+    m_full = 6800.0 + 4840.0
+    np.testing.assert_allclose(f["bounce"], np.sqrt(8 * 57600.0 / m_full) / (2 * np.pi))
+    assert abs(f["bounce"] - 1.0) < 0.01
+    if load == "full":
+        zeta = 8 * 5500.0 / (2 * np.sqrt(8 * 57600.0 * m_full))
+        np.testing.assert_allclose(f["damping_ratio"]["bounce"], zeta)
+        assert abs(f["damping_ratio"]["bounce"] - 0.30) < 0.01
+        assert all(0.4 < f[k] < 1.8 for k in ("surge_pitch_1", "sway_roll_1", "sway_roll_2"))
+    np.testing.assert_allclose(float(p.m_frame), 4860.0)
+    np.testing.assert_allclose(float(p.mass), {"full": 16500, "half": 13000, "empty": 9500}[load])
+
+
+def undamped_two_dof_frequencies(h):
+    """Undamped modal frequencies [Hz] of a heave2dof.Params (mass and stiffness matrices)."""
+    M = np.diag([float(h.m1), float(h.m2)])
+    k1, k2 = float(h.k1), float(h.k2)
+    K = np.array([[k1 + k2, -k2], [-k2, k2]])
+    return np.sqrt(np.sort(np.linalg.eigvals(np.linalg.solve(M, K)).real)) / (2 * np.pi)
+
+
+@pytest.mark.parametrize("speed", [20.0, 10.0])
+def test_primary_heave_mode_is_the_ride_models_primary(speed):
+    """The one GA vehicle: the six-dof's frame-heave mode in cruise (full load) is the ride
+    model's primary, heave2dof.Params.ga_urban_maglev("full", speed) (force-law k1), within
+    5 %; its car-body bounce is the paper's 1 Hz, 30 %."""
+    modes = m.modes(P, speed)
+    frame_z = [md for md in modes if md["dof"] == "frame_z"]
+    bounce = [md for md in modes if md["dof"] == "carbody_z"]
+    assert len(frame_z) == 1 and len(bounce) == 1
+    f_primary = undamped_two_dof_frequencies(heave2dof.Params.ga_urban_maglev("full", speed=speed))
+    np.testing.assert_allclose(frame_z[0]["hz"], f_primary[1], rtol=0.05)
+    assert 5.0 < frame_z[0]["hz"] < 12.0  # a primary, not a secondary mode
+    assert abs(bounce[0]["hz"] - 1.0) < 0.05 and abs(bounce[0]["damping_ratio"] - 0.30) < 0.03
 
 
 # ---------------------------------------------------------------------------------------------
@@ -257,11 +308,13 @@ def test_linearisation_matches_finite_differences():
 def test_no_dof_unstable_in_cruise_with_motor_damping():
     lam = np.asarray(m.cruise_poles(P, V))
     assert float(P.thrust_b) == 20000.0 and lam.shape == (24,)
-    assert np.max(lam.real) < -0.1  # every mode damped (max Re λ = -0.139 1/s)
+    assert np.max(lam.real) < -0.1  # every mode damped (max Re λ = -0.297 1/s)
     modes = m.modes(P, V)
     assert len(modes) == 12 and all(md["damping_ratio"] > 0.01 for md in modes)
-    surge = [md for md in modes if md["dof"] == "frame_x"]
-    assert len(surge) == 1 and surge[0]["damping_ratio"] > 0.1  # the motor damps the surge
+    # the whole vehicle surging on the LSM (the heavier car body dominates its eigenvector)
+    surge = [md for md in modes if md["dof"] == "carbody_x"]
+    assert len(surge) == 1 and surge[0]["hz"] < 2.0
+    assert surge[0]["damping_ratio"] > 0.1  # the motor damps the surge
 
 
 def test_stability_check_detects_the_undamped_surge():
@@ -271,7 +324,7 @@ def test_stability_check_detects_the_undamped_surge():
     lam = np.asarray(m.cruise_poles(p, V))
     assert np.max(lam.real) > 0
     grow = [md for md in m.modes(p, V) if md["real"] > 0]
-    assert [md["dof"] for md in grow] == ["frame_x"]
+    assert [md["dof"] for md in grow] == ["carbody_x"] and grow[0]["hz"] < 2.0
 
 
 # ---------------------------------------------------------------------------------------------
@@ -323,14 +376,36 @@ def test_bad_inputs_raise_value_errors_naming_the_parameter():
 # ---------------------------------------------------------------------------------------------
 
 
-def test_takeoff_lifts_off_near_the_papers_time():
-    """GA §5.4: accelerating at 1 m/s² from rest, lift-off at about 2.9 s."""
+def quasi_static_liftoff_speed(p):
+    """The speed [m/s] at which Halbach lift and LSM attraction at the wheels' contact gap carry
+    the weight (bisection on the force laws)."""
+    weight = float(p.mass * p.gravity)
+    g = float(p.wheel_gap)
+
+    def excess(v):
+        return float(halbach.lift(p.halbach, g, v) + halbach.lsm_attraction(p.lsm, g)) - weight
+
+    lo, hi = 0.1, 20.0
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if excess(mid) > 0 else (mid, hi)
+    return 0.5 * (lo + hi)
+
+
+def test_takeoff_lifts_off_when_the_levitation_carries_the_weight():
+    """GA §5.4: accelerating at 1 m/s² from rest; the wheels clear when the speed reaches the
+    quasi-static lift-off speed (the force laws at the wheels' contact gap), i.e. after about
+    v_lo / (1 m/s²) — 3.3 s here, the paper's "about 2.9 s" with the LSM constant at 40 %."""
     traj = m.run(P, drives.TakeOff(), t1=5.0, n_save=501)
     assert bool(traj.ok)
     ts, wheel = np.asarray(traj.ts), np.asarray(traj.outputs["wheel"])
-    assert wheel[10] > 0.5 * 0.6 * float(P.mass * P.gravity)  # on the wheels at first
+    weight = float(P.mass * P.gravity)
+    assert wheel[10] > 0.7 * weight  # on the wheels at first (the LSM carries ~20 %)
+    np.testing.assert_allclose(float(traj.outputs["lsm_lift"][10]) / (16500 * 9.80665), 0.2,
+                               atol=0.02)  # fmt: skip
     off = ts[(wheel < 1.0) & (ts > 0.5)][0]
-    assert 2.6 < off < 3.2
+    assert abs(off - quasi_static_liftoff_speed(P) / 1.0) < 0.3
+    assert 2.6 < off < 3.6
     assert np.all(np.asarray(traj.outputs["gap"])[-1] > float(P.wheel_gap))
 
 

@@ -30,7 +30,7 @@ from maglev_jax.models import transrapid_vertical as tv
 CASES = {
     "heave2dof.Params": (heave2dof.Params.ga_urban_maglev, "k2", -1.0, "k2 must be"),
     "active_heave.Params": (active_heave.Params.nagai_lab, "c2", -1.0, "c2 must be"),
-    "eds_rigid6dof.Params": (eds_rigid6dof.Params.ga_urban_maglev, "lsm_share", 1.5, "lsm_share"),
+    "eds_rigid6dof.Params": (eds_rigid6dof.Params.ga_urban_maglev, "wheel_gap", 0.06, "wheel_gap"),
     "drives.TakeOff": (drives.TakeOff, "accel", 0.0, "accel"),
     "eds_takeoff.Params": (eds_takeoff.Params.ga_urban_maglev, "mass", -1.0, "mass must be"),
     "ems_switch.Params": (ems_switch.Params.korea_urban, "k_air_z", 0.0, "k_air_z must be"),

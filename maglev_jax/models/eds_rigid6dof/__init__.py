@@ -2,21 +2,26 @@ r"""Six-dof rigid GA Urban Maglev vehicle: car body on four corner spring–damp
 magnetic frame on eight Halbach force points, LSM guidance, lift and thrust, landing wheels
 (GA Urban Maglev §5.3–5.4; docs/PAPERS.md §1b–1d).
 
-Bodies (our reading of GA §5.3, "6800 kg for the car-body, 4840 kg for the car-body base and
-4860 for the levitation primary")
--------------------------------------------------------------------------------------------
+Bodies: the one GA vehicle (GA §2, §5.3; :mod:`maglev_jax.vehicles.ga_urban_maglev`)
+---------------------------------------------------------------------------------------
 Two rigid bodies, each with six dofs:
 
-* the **car body** (sprung), m_c = 6 800 kg, carried by the secondary;
-* the **magnetic frame** (unsprung), the 4 860 kg levitation primary *with the 4 840 kg car-body
-  base rigidly on it*, m_f = 9 700 kg, carrying the pads, the LSM and the wheels.
+* the **car body** (sprung), m_c = ``vehicles.ga_urban_maglev.sprung_mass(load)``: GA §5.3's
+  6 800 kg car body *with* its 4 840 kg car-body base (and the payload): 11 640 kg full (the
+  default, the paper's 16 500 kg six-dof vehicle), 8 140 half full, 4 640 empty
+  (``Params.ga_urban_maglev(load)``);
+* the **magnetic frame** (unsprung), the 4 860 kg levitation primary, carrying the pads, the LSM
+  and the wheels.
 
-Why the base goes with the frame (``Params.ga_urban_maglev(base="frame")``, the default): the
-paper says the four corner springs (57 600 N/m, 5 500 N·s/m each) give "a nominal natural frequency
-of 1 Hz and 30 % damping to the car body". On 6 800 kg they give √(4k/m)/2π = 0.926 Hz and
-ζ = 4c/(2√(4k m)) = 0.278; on 6 800 + 4 840 = 11 640 kg only 0.708 Hz and ζ = 0.212. The
-alternative ``base="carbody"`` (m_c = 11 640 kg, m_f = 4 860 kg) is available. The paper's
-articulated joint between the two half-bodies is not modelled: each body is one rigid 12 m body.
+Secondary as GA §5.3's NASTRAN model has it: two half-vehicles, each on four corner springs
+57 600 N/m and dampers 5 500 N·s/m, i.e. **eight** of each on the whole vehicle. Our single rigid
+body has four corners, so each carries two: k_z = 115 200 N/m, c_z = 11 000 N·s/m per corner,
+which on 11 640 kg give √(4k_z/m_c)/2π = 1.00 Hz and ζ = 4c_z/(2√(4k_z m_c)) = 0.30 — the
+paper's "nominal natural frequency of 1 Hz and 30 % damping to the car body" (with four springs
+on 6 800 kg, the earlier ``base="frame"`` reading, 0.93 Hz and 0.28; that reading is gone). For
+the lighter loads k_z (and k_y) is levelled ∝ m_c, the dampers kept (as
+``vehicles.ga_urban_maglev.secondary``). The paper's articulated joint between the two
+half-bodies is not modelled: each body is one rigid 12 m body.
 
 Axes, state and small-angle kinematics
 --------------------------------------
@@ -55,10 +60,12 @@ depends on the gap, not on its rate.
 
 *LSM (frame), two points* at (±``pad_x``, 0) in the magnet plane, each half of the vehicle's
 LSM: lateral offset z_j = Δy_j − a_j(x) from the guideway centreline (a = its alignment
-irregularity); guidance −``lsm_lateral(z_j)``/2 along y; lift (``lsm_share``·M·g +
-``lsm_lift(z_j)``)/2 upward — the 40 % of the weight the LSM attraction carries at zero offset
-(GA §1; independent of the gap, as in :mod:`~maglev_jax.models.eds_takeoff`; the 20 %-at-rest
-variation is not modelled) less its loss with lateral offset (GA eq. 12); thrust
+irregularity); guidance −``lsm_lateral(z_j)``/2 along y; lift
+(``lsm_attraction(lsm, gap_j)`` + ``lsm_lift(z_j)``)/2 upward — the attraction of the LSM's iron
+on its arrays, which grows with the upper clearance (GA §2: 20 % of the full vehicle's weight at
+rest, 40 % at 25 mm; :class:`~maglev_jax.magnets.halbach.LSMLift`), taken at gap_j, **the mean
+of the gaps of the four force points at that end** (front: the front pads' points, rear: the
+rear pads'), less its loss with lateral offset (GA eq. 12); thrust
 ``control.propulsion.lsm_thrust(x_f, v_f, x_des, v_des, a, b)``/2 along x (GA eq. 21, fed
 back on the frame's position and speed).
 
@@ -66,20 +73,22 @@ back on the frame's position and speed).
 body's centre of gravity ``carbody_height`` above them and the frame's ``frame_to_secondary``
 below: per corner a linear spring–damper in x, y, z on the relative displacement of the two
 attachment points, ``k_secondary = (k_x, k_y, k_z)``, ``c_secondary``, with a pre-load m_c g/4
-(levelled air springs). GA: k_z = 57 600 N/m, c_z = 5 500 N·s/m. Assumed (not in the paper):
+(levelled air springs). GA: two of the paper's springs and dampers per corner (Bodies, above):
+k_z = 2 × 57 600 N/m, c_z = 2 × 5 500 N·s/m (full load). Assumed (not in the paper):
 k_y = k_z, c_y = c_z (the corner spring–dampers act alike laterally); k_x = 2.5e6 N/m,
 c_x = 5 500 N·s/m per corner for the paper's "3 bar linkage" (stiff longitudinal traction links:
 the car body surges with the frame).
 
 *Landing wheels (frame), four* at the pad centres: ``guideway.contact.wheel_force`` on the clearance
-gap − ``wheel_gap`` (the pad's mean gap; they touch at 5 mm upper clearance, total 1e8 N/m and
-1.3e6 N·s/m as in ``eds_takeoff``). In cruise they are 18 mm clear and carry nothing
-(< 1e-70 N).
+gap − ``wheel_gap`` (the pad's mean gap; total 1e8 N/m and 1.3e6 N·s/m as in ``eds_takeoff``).
+They touch at ``wheel_gap`` = ``halbach.lsm_rest_gap(lsm)`` = 2.94 mm upper clearance, the gap
+at which the LSM attraction is GA §2's 20 % "at rest" (not a further assumption). In cruise at
+20 m/s they are 20 mm clear and carry nothing (< 1e-70 N).
 
 *Gravity* on both bodies.
 
 Inertias (assumed: the paper gives none): uniform boxes (:func:`box_inertia`), the car body
-12 × 2.6 × 2.4 m (passenger compartment), the frame 12 × 2.6 × 0.6 m — ``I = m(b² + c²)/12``.
+(sprung mass) 12 × 2.6 × 2.4 m, the frame 12 × 2.6 × 0.6 m — ``I = m(b² + c²)/12``.
 Geometry (assumed): pads centred under the two 6 m half-bodies (``pad_x`` = 3 m, points at
 x = ±2.4, ±3.6 m), rails 1.0 m either side of the centreline, secondary corners at
 (±5.0, ±1.1) m, car-body CG 1.2 m above the secondary plane, secondary plane 0.3 m above the
@@ -112,20 +121,26 @@ failure are inf (diffrax), never a silent NaN trajectory.
 Linearisation: :func:`linearize` (``jax.jacfwd`` about :func:`equilibrium`) gives an
 ``lti.StateSpace`` from the eight point elevations and two alignments; :func:`rail_responses`
 combines them into the responses to the left rail, right rail and alignment profiles (the points'
-time delays x_i/V). Measured at 20 m/s (GA preset): with motor damping b = 20 000 N·s/m every
-mode is damped, max Re λ = −0.139 1/s (the whole vehicle yawing on the LSM guidance, 1.21 Hz,
-ζ = 0.018: nothing but the secondary's relative motion damps it); the surge mode (0.86 Hz) has
-ζ = 0.11. With b = 0 the surge is nearly undamped (ζ = 0.010) and is kept stable only by its
-coupling to the car body's pitch (CG 1.2 m above the traction links, vertical dampers): with
-``carbody_height`` = 0.01 m it grows, Re λ = +0.004 1/s — the surge–heave Hurwitz instability of
-GA §5.2, too slow to see in a take-off ("no growth instabilities are observed", GA §5.4).
-Take-off (:func:`run` with ``drives.TakeOff()``, 1 m/s² to 9 m/s) lifts off the wheels at
-2.93 s (GA: about 2.9 s).
+time delays x_i/V). Measured at 20 m/s (GA preset, full): with motor damping
+b = 20 000 N·s/m every mode is damped, max Re λ = −0.297 1/s (the car body yawing on the
+secondary over the LSM-guided frame, 1.14 Hz, ζ = 0.041); the whole vehicle's surge on the
+LSM (0.84 Hz, labelled ``carbody_x`` by :func:`modes`: the heavier body) has ζ = 0.11; the
+frame heave (the primary) is at 8.35 Hz, ζ = 0.088, within 1 % of the ride model's primary
+(``heave2dof.Params.ga_urban_maglev("full", speed=20)``: 8.40 Hz undamped), the car-body bounce
+at 0.99 Hz, ζ = 0.29. With b = 0 the surge is nearly undamped (ζ = 0.013; 0.0065 at 9 m/s,
+Re λ = −0.035 1/s) and is kept stable only by its coupling to the car body's pitch (CG 1.2 m
+above the traction links, vertical dampers): with ``carbody_height`` = 0.01 m it grows,
+Re λ = +0.0038 1/s at 20 m/s, +0.043 1/s at 9 m/s — the surge–heave Hurwitz instability of
+GA §5.2 (studies/ga_six_dof_takeoff.py compares the take-off). Take-off (:func:`run` with
+``drives.TakeOff()``, 1 m/s² to 9 m/s) lifts off the wheels at 3.30 s (GA: about 2.9 s; the
+quasi-static lift-off speed, Halbach lift plus LSM attraction at the wheels' 2.94 mm carrying
+the weight, is 3.13 m/s, reached ~0.2 s late because the LSM "rocks back" at the start).
 
 Two-dof equivalence: under the same profile on both rails the cabin's vertical acceleration is
 the two-dof heave model's (``heave2dof`` with m1 = m_f, m2 = m_c, k1 =
-:func:`magnetic_heave_stiffness`, c1 = 0, k2 = 4k_z, c2 = 4c_z) driven by the mean of the eight
-point elevations, to 0.1 % per 1/3-octave band (only the weak surge–heave coupling differs).
+:func:`magnetic_heave_stiffness` (Halbach and LSM), c1 = 0, k2 = 4k_z, c2 = 4c_z) driven by the
+mean of the eight point elevations, to 0.2 % per 1/3-octave band (only the weak surge–heave
+coupling differs).
 
 GA eq. 21 and the wheel contact are shared with :mod:`~maglev_jax.models.eds_takeoff` through
 :mod:`maglev_jax.control.propulsion` and :mod:`maglev_jax.guideway.contact`.

@@ -13,6 +13,7 @@ from .params import Params
 
 __all__ = ["vector_field", "outputs", "OUTPUTS"]
 
+
 def _unpack(args):
     return drives.check_args(args, "eds_rigid6dof", Params, excitation=(Guideway, None))
 
@@ -47,7 +48,7 @@ OUTPUTS = (
     "cabin_vert_acc", "cabin_lat_acc", "cabin_lat_acc_inertial", "cabin_long_acc",
     "carbody_heave", "carbody_pitch", "carbody_roll", "carbody_sway", "carbody_yaw",
     "frame_heave", "frame_pitch", "frame_roll", "frame_sway", "frame_yaw",
-    "speed", "surge_error", "gap", "lsm_offset", "lift", "drag", "thrust", "wheel",
+    "speed", "surge_error", "gap", "lsm_offset", "lift", "lsm_lift", "drag", "thrust", "wheel",
 )  # fmt: skip
 
 
@@ -79,6 +80,7 @@ def _outputs_from(t, y, params, command, inputs):
         "gap": f["gap"],
         "lsm_offset": f["lsm_offset"],
         "lift": jnp.sum(f["lift"]),
+        "lsm_lift": jnp.sum(f["lsm_lift"]),
         "drag": jnp.sum(f["drag"]),
         "thrust": f["thrust"],
         "wheel": jnp.sum(f["wheel"]),
@@ -94,7 +96,8 @@ def outputs(t, y, args) -> dict:
       ``carbody_yaw`` [rad]; the same for the frame (``frame_*``);
     - ``speed`` [m/s], ``surge_error`` x_des − x_f [m];
     - ``gap`` (8,) [m] in ``POINTS`` order, ``lsm_offset`` (2,) [m];
-    - totals [N]: ``lift`` (Halbach), ``drag``, ``thrust``, ``wheel``.
+    - totals [N]: ``lift`` (Halbach), ``lsm_lift`` (LSM attraction less its offset loss),
+      ``drag``, ``thrust``, ``wheel``.
 
     ``args`` as :func:`vector_field`. Source: the force laws of the module docstring (GA
     eqs. 9–12, 21; docs/PAPERS.md §1b–1d).

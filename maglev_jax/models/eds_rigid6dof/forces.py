@@ -11,7 +11,7 @@ from ..._checks import is_concrete
 from ...control.propulsion import lsm_thrust
 from ...guideway.contact import wheel_force
 from ...magnets import halbach
-from .params import _CORNERS, _LEFT, _PAD_SIGNS, _RIGHT, POINTS, Params
+from .params import _CORNERS, _FRONT, _LEFT, _PAD_SIGNS, _REAR, _RIGHT, POINTS, Params
 
 __all__ = ["point_positions"]
 
@@ -96,7 +96,6 @@ def _forces(t, y, params, command, inputs):
     qf, qc, vf, vc = y[0:6], y[6:12], y[12:18], y[18:24]
     hb = p.halbach
     g_c = hb.centred_gap
-    weight = p.mass * p.gravity
 
     # Halbach EDS at the eight points: 1/8 of the whole-vehicle law each
     rm = pts["magnet"]
@@ -109,11 +108,13 @@ def _forces(t, y, params, command, inputs):
     drag = halbach.drag(hb, gap, v_pts) / 8.0
     f_mag = jnp.stack([-drag, jnp.zeros_like(lift), lift], axis=1)
 
-    # LSM: guidance, lift (share of the weight + offset loss), thrust; half at each point
+    # LSM: guidance, lift (attraction at the end's mean gap + offset loss), thrust; half at
+    # each point
     x_des, v_des = command(t)
     thrust = lsm_thrust(qf[0], vf[0], x_des, v_des, p.thrust_a, p.thrust_b)
     guidance = -halbach.lsm_lateral(offset) / 2.0
-    lsm_up = (p.lsm_share * weight + halbach.lsm_lift(offset)) / 2.0
+    end_gap = jnp.stack([jnp.mean(gap[_FRONT]), jnp.mean(gap[_REAR])])
+    lsm_up = (halbach.lsm_attraction(p.lsm, end_gap) + halbach.lsm_lift(offset)) / 2.0
     f_lsm = jnp.stack([jnp.full_like(guidance, thrust / 2.0), guidance, lsm_up], axis=1)
 
     # secondary: per corner spring-damper on the relative displacement, pre-loaded by m_c g/4

@@ -27,6 +27,7 @@ __all__ = [
     "LINEAR_OUTPUTS",
 ]
 
+
 def _check_speed(v):
     if not is_concrete(v):
         return
@@ -38,31 +39,32 @@ def _check_speed(v):
 @jax.jit
 def _equilibrium_kernel(params, v, x_start):
     p = params
-    load = (1.0 - p.lsm_share) * p.mass * p.gravity
-    gap = halbach.equilibrium_gap(p.halbach, v, load)  # traced: out of range when infeasible
+    weight = p.mass * p.gravity
+    gap = halbach.levitated_gap(p.halbach, p.lsm, v, weight)  # traced: out of range if infeasible
     z = gap - p.halbach.centred_gap
     lag = halbach.drag(p.halbach, gap, v) / p.thrust_a  # thrust a·lag balances the drag
     y = jnp.zeros(24, dtype=jnp.result_type(float))
     y = y.at[0].set(x_start - lag).at[6].set(x_start - lag)
     y = y.at[2].set(z).at[8].set(z)
-    k_m = -jax.grad(lambda g: halbach.lift(p.halbach, g, v))(gap)
+    k_m = -jax.grad(lambda g: halbach.levitation_lift(p.halbach, p.lsm, g, v))(gap)
     return y.at[12].set(v).at[18].set(v), k_m
 
 
 def _closed_form_equilibrium(params, v, x_start=0.0):
-    """(state, magnetic heave stiffness) of the cruise at v; ValueError naming ``v`` where the
-    arrays cannot carry the load at any valid gap (concrete values)."""
+    """(state, levitation heave stiffness) of the cruise at v; ValueError naming ``v`` where
+    Halbach lift and LSM attraction cannot carry the weight at any valid gap, or only at a
+    statically unstable one (concrete values)."""
     y, k_m = _equilibrium_kernel(params, as_float(v), as_float(x_start))
-    if is_concrete((y, params.halbach.gap_max)):
+    if is_concrete((y, k_m, params.halbach.gap_max)):
         gap = float(np.asarray(params.halbach.centred_gap + y[2]))
         gmax = float(np.asarray(params.halbach.gap_max))
-        if not 0.0 <= gap <= gmax:
-            load = float(np.asarray((1.0 - params.lsm_share) * params.mass * params.gravity))
-            hi = float(np.asarray(halbach.lift(params.halbach, 0.0, v)))
+        if not 0.0 <= gap <= gmax or not float(np.asarray(k_m)) > 0:
+            weight = float(np.asarray(params.mass * params.gravity))
+            hi = float(np.asarray(halbach.levitation_lift(params.halbach, params.lsm, 0.0, v)))
             raise ValueError(
-                f"v = {float(np.asarray(v))!r} m/s: no levitated equilibrium, the Halbach arrays "
-                f"cannot carry (1 - lsm_share)·M·g = {load:.6g} N at any gap in [0, {gmax!r}] m "
-                f"(at most {hi:.6g} N at this speed)"
+                f"v = {float(np.asarray(v))!r} m/s: no levitated equilibrium, Halbach lift and "
+                f"LSM attraction cannot carry M·g = {weight:.6g} N at a stable gap in "
+                f"[0, {gmax!r}] m (at most {hi:.6g} N at gap 0 at this speed)"
             )
     return y, k_m
 
@@ -72,24 +74,28 @@ def equilibrium(params: Params, v, x_start=0.0) -> jax.Array:
     the drive ``drives.ConstantSpeed(v, start=x_start)``.
 
     Closed form (the layout is symmetric): all eight points at the gap where the Halbach lift
-    carries (1 − lsm_share)·M·g (``halbach.equilibrium_gap``; the LSM carries the rest), both
-    bodies at that heave (the secondary's pre-load carries the car body), no rotation, both
-    bodies lagging x_start by drag/a (the thrust's position error balances the drag). This is
-    exact for every parameter set of the model (the layout is symmetric fore–aft and left–right,
-    thrust and drag act in the same plane): the accelerations vanish to rounding (tested).
-    ``ValueError`` naming ``v`` for v ≤ 0 or where no gap in [0, 50 mm] carries the load.
-    Source: GA eqs. 9–10 solved for the gap (docs/PAPERS.md §1b) and GA eq. 21's thrust.
+    and the LSM attraction together carry M·g (``halbach.levitated_gap``; the LSM attraction at
+    each end is taken at that end's mean gap, here the common gap), both bodies at that heave
+    (the secondary's pre-load carries the car body), no rotation, both bodies lagging x_start
+    by drag/a (the thrust's position error balances the drag). This is exact for every
+    parameter set of the model (the layout is symmetric fore–aft and left–right, thrust and
+    drag act in the same plane): the accelerations vanish to rounding (tested).
+    ``ValueError`` naming ``v`` for v ≤ 0 or where no gap in [0, 50 mm] carries the weight.
+    Source: GA eqs. 9–10 and GA §2's LSM attraction solved for the gap (docs/PAPERS.md §1b;
+    docs/design-notes.md "One GA vehicle") and GA eq. 21's thrust.
     """
     _check_speed(v)
     return _closed_form_equilibrium(params, v, x_start)[0]
 
 
 def magnetic_heave_stiffness(params: Params, v) -> jax.Array:
-    r"""Linearised magnetic heave stiffness of the frame at the cruise equilibrium [N/m]:
-    k_m = −∂F_lift/∂gap of the whole-vehicle Halbach law at the equilibrium gap (the LSM lift
-    does not depend on the gap; the wheels are clear). The six-dof model's frame heave stiffness
-    is exactly this sum over the eight points; it is the k1 of the matched two-dof model.
-    Source: the gap derivative of GA eqs. 9–10 (docs/PAPERS.md §1b), by JAX autodiff."""
+    r"""Linearised levitation heave stiffness of the frame at the cruise equilibrium [N/m]:
+    k_m = −∂(F_lift + F_LSM)/∂gap of the whole-vehicle Halbach law plus the LSM attraction at the
+    equilibrium gap (``halbach.levitation_stiffness``: the Halbach stiffness less the LSM's
+    negative stiffness κ·F_LSM; the wheels are clear). The six-dof model's frame heave stiffness
+    is exactly this sum over the eight points and the two LSM points; it is the k1 of the
+    matched two-dof model. Source: the gap derivative of GA eqs. 9–10 and of GA §2's LSM
+    attraction (docs/PAPERS.md §1b; docs/design-notes.md "One GA vehicle"), by JAX autodiff."""
     _check_speed(v)
     return _closed_form_equilibrium(params, v)[1]
 
@@ -97,9 +103,10 @@ def magnetic_heave_stiffness(params: Params, v) -> jax.Array:
 def matched_heave(params: Params, v) -> dict:
     r"""The two-dof heave model matched to the six-dof vehicle at speed ``v`` [m/s], as the
     field values of ``models.heave2dof.Params``: the frame mass m1 [kg], the car body m2 [kg],
-    the linearised magnetic heave stiffness k1 = :func:`magnetic_heave_stiffness` [N/m] with no
-    magnetic damping (c1 = 0 N·s/m), and the four corners' vertical secondary, k2 = 4 k_z [N/m],
-    c2 = 4 c_z [N·s/m] (``heave2dof.Params(**matched_heave(p, v))``; a model never imports
+    the linearised levitation heave stiffness k1 = :func:`magnetic_heave_stiffness` [N/m] with
+    no magnetic damping (c1 = 0 N·s/m), and the four corners' vertical secondary, k2 = 4 k_z
+    [N/m], c2 = 4 c_z [N·s/m] (for the GA preset the paper's eight springs and dampers:
+    4.61e5 N/m, 4.4e4 N·s/m) (``heave2dof.Params(**matched_heave(p, v))``; a model never imports
     another, so this returns the values). Source: GA §5.3 (the six-dof vehicle against the
     two-dof of GA eq. 8, docs/PAPERS.md §1d)."""
     return {
@@ -217,7 +224,7 @@ def linearize(params: Params, v) -> lti.StateSpace:
     [m/s] over a level guideway: states ``STATES``, inputs ``INPUTS`` (the eight point
     elevations and the two LSM-point alignments [m]), outputs ``LINEAR_OUTPUTS``.
 
-    The elevation *rates* enter only the wheel damper, which is 18 mm clear in cruise (its
+    The elevation *rates* enter only the wheel damper, which is 20 mm clear in cruise (its
     gradient < 1e-70): they are left out. The surge position is absolute (x_des = V t): the
     linear model describes deviations from the steady cruise. Source: first-order Taylor
     (Jacobian) expansion of the model of docs/PAPERS.md §1d (module docstring).

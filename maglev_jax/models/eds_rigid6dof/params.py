@@ -20,6 +20,7 @@ from ..._checks import (
 from ..._params import ParamModule
 from ...constants import STANDARD_GRAVITY
 from ...magnets import halbach
+from ...vehicles import ga_urban_maglev as ga
 
 __all__ = ["Params", "box_inertia", "KIND", "STATES", "PADS", "POINTS", "INPUTS"]
 
@@ -43,7 +44,14 @@ _RIGHT = np.array([2, 3, 6, 7])
 #: the front and rear LSM points [m].
 INPUTS = tuple(f"elevation_{p}" for p in POINTS) + ("alignment_front", "alignment_rear")
 _CORNERS = np.array([[1.0, 1.0], [1.0, -1.0], [-1.0, 1.0], [-1.0, -1.0]])
-_BASES = ("frame", "carbody")
+#: Front and rear force points (the LSM at each end sees the mean of their gaps).
+_FRONT = np.array([0, 1, 2, 3])
+_REAR = np.array([4, 5, 6, 7])
+#: GA §5.3's secondary of the whole (two half-vehicle) model: eight corner springs and dampers,
+#: 57 600 N/m and 5 500 N·s/m each; our rigid body has four corners, two on each.
+_GA_CORNER_SPRINGS = 8
+_GA_SPRING_RATE = 57600.0
+_GA_DAMPING = 5500.0
 
 
 def box_inertia(mass, length, width, height):
@@ -56,26 +64,25 @@ def box_inertia(mass, length, width, height):
 
 class Params(ParamModule):
     r"""Parameters of the six-dof vehicle (GA §5.3–5.4, docs/PAPERS.md §1d; assumed values in the
-    module
-    docstring and docs/design-notes.md "Six-dof bodies"), SI units. Float fields are arrays
+    module docstring and docs/design-notes.md "Six-dof bodies"), SI units. Float fields are arrays
     (differentiable); ``point_fractions`` is static structure. Concrete values are validated
     (``ValueError`` naming the field), including the pad layout against the vehicle's size."""
 
     m_carbody: jax.Array = eqx.field(converter=as_float)
-    """Sprung car-body mass [kg] (GA §5.3: 6 800; 11 640 with the base, ``base="carbody"``)."""
+    """Sprung mass: car body, car-body base and payload [kg] (GA §5.3: 6 800 + 4 840 = 11 640
+    full; ``vehicles.ga_urban_maglev.sprung_mass``)."""
     m_frame: jax.Array = eqx.field(converter=as_float)
-    """Magnetic frame (levitation primary, GA 4 860 kg) plus what rides rigidly on it [kg]
-    (9 700 with the car-body base, the default reading)."""
+    """Magnetic frame: the levitation primary [kg] (GA §5.3: 4 860)."""
     I_carbody: jax.Array = eqx.field(converter=as_float)
     """Car-body principal inertias (I_xx, I_yy, I_zz) [kg·m²] (assumed: uniform box)."""
     I_frame: jax.Array = eqx.field(converter=as_float)
     """Frame principal inertias (I_xx, I_yy, I_zz) [kg·m²] (assumed: uniform box)."""
     k_secondary: jax.Array = eqx.field(converter=as_float)
-    """Per-corner secondary stiffness (k_x, k_y, k_z) [N/m] (GA k_z = 57 600; k_x, k_y
-    assumed)."""
+    """Per-corner secondary stiffness (k_x, k_y, k_z) [N/m] (GA §5.3: two of the paper's eight
+    57 600 N/m springs per corner, k_z = 115 200 full; k_x, k_y assumed)."""
     c_secondary: jax.Array = eqx.field(converter=as_float)
-    """Per-corner secondary damping (c_x, c_y, c_z) [N·s/m] (GA c_z = 5 500; c_x, c_y
-    assumed)."""
+    """Per-corner secondary damping (c_x, c_y, c_z) [N·s/m] (GA §5.3: two 5 500 N·s/m dampers
+    per corner, c_z = 11 000; c_x, c_y assumed)."""
     secondary_x: jax.Array = eqx.field(converter=as_float)
     """Half the longitudinal spacing of the secondary corners [m] (assumed 5.0)."""
     secondary_y: jax.Array = eqx.field(converter=as_float)
@@ -97,14 +104,13 @@ class Params(ParamModule):
     """Vehicle length [m] (GA: 12)."""
     width: jax.Array = eqx.field(converter=as_float)
     """Vehicle width [m] (GA: 2.6)."""
-    lsm_share: jax.Array = eqx.field(converter=as_float)
-    """Share of the weight carried by the LSM attraction at zero lateral offset [-] (GA: 0.4)."""
     thrust_a: jax.Array = eqx.field(converter=as_float)
     """LSM position gain a of GA eq. 21 [N/m] (0.5e6)."""
     thrust_b: jax.Array = eqx.field(converter=as_float)
     """LSM motor damping b of GA eq. 21 [N·s/m] (GA: 0 or 20 000; preset 20 000)."""
     wheel_gap: jax.Array = eqx.field(converter=as_float)
-    """Upper air clearance at which the landing wheels touch [m] (5 mm, as ``eds_takeoff``)."""
+    """Upper air clearance at which the landing wheels touch [m] (2.94 mm: the gap at which the
+    LSM attraction is GA §2's 20 % at rest, ``halbach.lsm_rest_gap``)."""
     k_wheel: jax.Array = eqx.field(converter=as_float)
     """Contact stiffness per wheel [N/m] (four wheels; 1e8/4 as ``eds_takeoff``)."""
     c_wheel: jax.Array = eqx.field(converter=as_float)
@@ -117,8 +123,10 @@ class Params(ParamModule):
     """g [m/s²]."""
     halbach: halbach.HalbachParams
     """Nested structure: the Halbach force law, whole-vehicle footprint (docs/PAPERS.md §1b; units
-    on
-    its fields); each point takes 1/8."""
+    on its fields); each point takes 1/8."""
+    lsm: halbach.LSMLift
+    """Nested structure: the LSM attraction against the gap (GA §2, :class:`halbach.LSMLift`;
+    units on its fields); each LSM point takes half, at the mean gap of its end's four points."""
     point_fractions: tuple[float, float] = eqx.field(static=True, default=(1 / 3, 2 / 3))
     """Positions of the two force points along each pad, from its front end, as fractions of the
     pad length [-] (GA: 1/3, 2/3). Static structure."""
@@ -141,7 +149,6 @@ class Params(ParamModule):
             check_positive(name, getattr(self, name), unit="m")
         for name in ("frame_to_secondary", "magnet_depth"):
             check_finite(name, getattr(self, name))
-        check_range("lsm_share", self.lsm_share, 0.0, 0.99)
         fr = self.point_fractions
         if len(fr) != 2 or not all(0.0 < float(f) < 1.0 for f in fr) or not fr[0] < fr[1]:
             raise ValueError(
@@ -153,26 +160,37 @@ class Params(ParamModule):
         _check_layout(self)
 
     @classmethod
-    def ga_urban_maglev(cls, base: str = "frame", **overrides) -> Params:
-        r"""The GA Urban Maglev six-dof vehicle (module docstring), 16 500 kg (full).
+    def ga_urban_maglev(cls, load: str = "full", **overrides) -> Params:
+        r"""The GA Urban Maglev six-dof vehicle (module docstring; GA §2, §5.3), ``load``
+        ``"full"`` (default: the paper's 16 500 kg six-dof vehicle), ``"half"`` or ``"empty"``.
 
-        ``base="frame"`` (default): the 4 840 kg car-body base rides rigidly on the 4 860 kg
-        levitation primary (m_f = 9 700 kg) under the 6 800 kg car body — the reading that gives
-        the paper's "1 Hz and 30 % damping to the car body" (0.93 Hz, ζ = 0.28).
-        ``base="carbody"``: sprung 11 640 kg, unsprung 4 860 kg (0.71 Hz, ζ = 0.21).
-        Keyword overrides replace fields (e.g. ``thrust_b=0.0``)."""
-        check_choice("base", base, _BASES)
-        m_c, m_f = (6800.0, 4840.0 + 4860.0) if base == "frame" else (6800.0 + 4840.0, 4860.0)
+        Masses from :mod:`maglev_jax.vehicles.ga_urban_maglev`: the frame is the 4 860 kg
+        levitation primary, the car body the sprung mass (car body + base + payload: 11 640,
+        8 140, 4 640 kg). Secondary: GA §5.3's eight corner springs and dampers (two half
+        vehicles × four corners, 57 600 N/m and 5 500 N·s/m each) on our four corners, two per
+        corner: k_z = 115 200 N/m, c_z = 11 000 N·s/m — on 11 640 kg 1.00 Hz and ζ = 0.30, the
+        paper's "nominal natural frequency of 1 Hz and 30 % damping". For a lighter load k_z is
+        levelled ∝ the sprung mass (air springs re-pressurised to the ride height, GA §3.3, as
+        ``vehicles.ga_urban_maglev.secondary``), the dampers kept; k_y = k_z (assumed), k_x,
+        c_x for the traction links (assumed). LSM attraction against the gap (GA §2,
+        ``halbach.LSMLift.ga_urban_maglev()``), wheels touching at its 20 %-at-rest gap
+        (2.94 mm). Keyword overrides replace fields (e.g. ``thrust_b=0.0``)."""
+        check_choice("load", load, ga.LOADS)
+        m_c, m_f = ga.sprung_mass(load), ga.PRIMARY_MASS
+        pairs = _GA_CORNER_SPRINGS / 4  # the paper's springs per corner of our rigid body
+        k_z = pairs * _GA_SPRING_RATE * m_c / ga.sprung_mass("full")
+        c_z = pairs * _GA_DAMPING
+        lsm = halbach.LSMLift.ga_urban_maglev()
         values = dict(
             m_carbody=m_c, m_frame=m_f,
             I_carbody=box_inertia(m_c, 12.0, 2.6, 2.4), I_frame=box_inertia(m_f, 12.0, 2.6, 0.6),
-            k_secondary=(2.5e6, 57600.0, 57600.0), c_secondary=(5500.0, 5500.0, 5500.0),
+            k_secondary=(2.5e6, k_z, k_z), c_secondary=(5500.0, c_z, c_z),
             secondary_x=5.0, secondary_y=1.1, carbody_height=1.2, frame_to_secondary=0.3,
             magnet_depth=0.3, pad_x=3.0, pad_length=3.6, rail_y=1.0, length=12.0, width=2.6,
-            lsm_share=0.4, thrust_a=0.5e6, thrust_b=20000.0,
-            wheel_gap=5e-3, k_wheel=1e8 / 4, c_wheel=1.3e6 / 4, wheel_width=1e-4,
-            cabin_point=(0.0, 0.0, 0.0), gravity=STANDARD_GRAVITY,
-            halbach=halbach.HalbachParams.ga_urban_maglev(),
+            thrust_a=0.5e6, thrust_b=20000.0,
+            wheel_gap=halbach.lsm_rest_gap(lsm), k_wheel=1e8 / 4, c_wheel=1.3e6 / 4,
+            wheel_width=1e-4, cabin_point=(0.0, 0.0, 0.0), gravity=STANDARD_GRAVITY,
+            halbach=halbach.HalbachParams.ga_urban_maglev(), lsm=lsm,
         )  # fmt: skip
         return cls(**{**values, **overrides})
 
