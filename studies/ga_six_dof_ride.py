@@ -17,13 +17,20 @@ Two routes, one answer:
 * **time domain** — the nonlinear model (Halbach law at every point) for several seeds in one
   ``vmap``-ed, compiled diffrax solve; band RMS from seed-averaged Welch PSDs after a settling time.
 
+The vehicle is the one GA vehicle (``vehicles.ga_urban_maglev``), fully loaded as the paper's
+six-dof model: 4 860 kg frame (the levitation primary) under 11 640 kg sprung (car body, base
+and payload), the paper's eight corner springs and dampers (8 × 57 600 N/m, 8 × 5 500 N·s/m,
+two per corner of our rigid body), Halbach lift plus the LSM attraction that grows with the gap
+(GA §2).
+
 Cabin-centre vertical and lateral (floor accelerometer, including g·roll) 1/3-octave band RMS
 against the ISO 2631 (1978) boundaries (vertical and horizontal), ISO 2631-1 Wk/Wd a_w, the car
 body's heave/pitch/roll/sway PSDs, and the comparison with the two-dof heave model: (i) matched
-— the six-dof's masses (9 700 kg frame, 6 800 kg car body), secondary (4 × 57 600 N/m,
-4 × 5 500 N·s/m) and linearised magnetic heave stiffness, driven by the mean of the eight point
-elevations (the model check: ratio ≈ 1); (ii) the paper's two-dof case (GA eq. 8, half-full,
-k1 = 2.728e7 N/m, pad-averaged over 3.6 m at one point, GA Fig. 2).
+— the six-dof's masses, secondary (4 k_z, 4 c_z) and linearised levitation heave stiffness
+(Halbach + LSM), driven by the mean of the eight point elevations (the model check: ratio ≈ 1);
+(ii) the paper's two-dof case (GA Fig. 2: half full, pad-averaged over 3.6 m at one point),
+``heave2dof.Params.ga_urban_maglev("half")`` with the force-law primary k1 (1.27e7 N/m at
+20 m/s), and beside it the same with eq. 8's printed k1 = 2.728e7 N/m (``k1="eq8"``).
 
 Writes ``ga_six_dof_bands.png``, ``ga_six_dof_spectra.png`` and ``summary.json`` to ``--out``
 (default ``results/ga_six_dof_ride/``) and prints the headline table.
@@ -96,18 +103,23 @@ def frequency_domain(params, f_hz):
     H2 = heave2dof.freqresp_guideway(matched, omega, outputs=("carbody_acc",))[0, 0]
     psd_2dof = np.abs(np.asarray(H2)) ** 2 * g_eq
 
-    # the paper's two-dof case (GA eq. 8, half full), pad-averaged over 3.6 m at one point
-    ga = heave2dof.Params.ga_urban_maglev("half")
+    # the paper's two-dof case (GA Fig. 2, half full), pad-averaged over 3.6 m at one point:
+    # the force-law primary, and eq. 8's printed k1
     g_ga = guideway.spectra.random_walk_modules(omega, SPEED, SIGMA, MODULE_LENGTH)
     g_ga = g_ga * guideway.spectra.pad_averaging(omega, SPEED, float(params.pad_length))
-    H_ga = heave2dof.freqresp_guideway(ga, omega, outputs=("carbody_acc",))[0, 0]
-    psd_ga = np.abs(np.asarray(H_ga)) ** 2 * np.asarray(g_ga)
+
+    def paper_case(k1):
+        ga = heave2dof.Params.ga_urban_maglev("half", speed=SPEED, k1=k1)
+        H_ga = heave2dof.freqresp_guideway(ga, omega, outputs=("carbody_acc",))[0, 0]
+        return np.abs(np.asarray(H_ga)) ** 2 * np.asarray(g_ga)
+
     return {
         "omega": np.asarray(omega),
         "psd": dict(zip(OUTPUTS, psd, strict=True)),
         "lat_no_alignment": psd_no_align[OUTPUTS.index("cabin_lat_acc")],
         "two_dof_matched": psd_2dof,
-        "two_dof_ga": psd_ga,
+        "two_dof_ga": paper_case("force_law"),
+        "two_dof_ga_eq8": paper_case("eq8"),
         "k_magnetic": float(matched.k1),
     }
 
@@ -206,6 +218,7 @@ def summarise(params, fd, td, bands, runtime):
     lat_no_align = bands_of(fd["omega"], fd["lat_no_alignment"], bands)
     vert_2 = bands_of(fd["omega"], fd["two_dof_matched"], bands)
     vert_ga = bands_of(fd["omega"], fd["two_dof_ga"], bands)
+    vert_eq8 = bands_of(fd["omega"], fd["two_dof_ga_eq8"], bands)
     vert_td = bands_of(td["omega"], td["psd"]["cabin_vert_acc"], bands)
     lat_td = bands_of(td["omega"], td["psd"]["cabin_lat_acc"], bands)
     iso = {
@@ -234,6 +247,7 @@ def summarise(params, fd, td, bands, runtime):
         "equilibrium_gap_m": float(params.halbach.centred_gap + y_eq[2]),
         "equilibrium_surge_lag_m": float(-y_eq[0]),
         "magnetic_heave_stiffness_n_m": fd["k_magnetic"],
+        "masses_kg": {"frame": float(params.m_frame), "carbody": float(params.m_carbody)},
         "secondary_frequencies_hz": {k: v for k, v in sec.items() if k != "damping_ratio"},
         "secondary_damping_ratio": sec["damping_ratio"],
         "cruise_modes": six.modes(params, SPEED),
@@ -245,6 +259,7 @@ def summarise(params, fd, td, bands, runtime):
             "vertical_6dof_time_domain": vert_td.tolist(),
             "vertical_2dof_matched": vert_2.tolist(),
             "vertical_2dof_ga_paper": vert_ga.tolist(),
+            "vertical_2dof_ga_paper_eq8_k1": vert_eq8.tolist(),
             "lateral_6dof": lat.tolist(),
             "lateral_6dof_time_domain": lat_td.tolist(),
             "lateral_6dof_elevation_only": lat_no_align.tolist(),
@@ -258,6 +273,7 @@ def summarise(params, fd, td, bands, runtime):
             "Wk_vertical_6dof": aw(fd["psd"]["cabin_vert_acc"], "Wk"),
             "Wk_vertical_2dof_matched": aw(fd["two_dof_matched"], "Wk"),
             "Wk_vertical_2dof_ga_paper": aw(fd["two_dof_ga"], "Wk"),
+            "Wk_vertical_2dof_ga_paper_eq8_k1": aw(fd["two_dof_ga_eq8"], "Wk"),
             "Wd_lateral_6dof": aw(fd["psd"]["cabin_lat_acc"], "Wd"),
             "Wd_lateral_6dof_elevation_only": aw(fd["lat_no_alignment"], "Wd"),
             "Wk_vertical_6dof_time_domain_mean": float(td["a_w"]["Wk_vertical"].mean()),
@@ -269,6 +285,7 @@ def summarise(params, fd, td, bands, runtime):
             "matched_total_1_80hz": total(vert) / total(vert_2),
             "ga_paper_bands": (vert / vert_ga).tolist(),
             "ga_paper_total_1_80hz": total(vert) / total(vert_ga),
+            "ga_paper_eq8_k1_total_1_80hz": total(vert) / total(vert_eq8),
         },
         "time_vs_frequency_domain": {
             "vertical_total_1_80hz": total(vert_td) / total(vert),
@@ -325,8 +342,17 @@ def plot_bands(s, path):
         ax,
         c,
         b["vertical_2dof_ga_paper"],
-        label="2-dof, GA paper case (half full, k1 = 2.73e7)",
+        label="2-dof, GA paper case (half full, force-law k1)",
         color="C3",
+        alpha=0.7,
+    )
+    plotting.band_chart(
+        ax,
+        c,
+        b["vertical_2dof_ga_paper_eq8_k1"],
+        label="2-dof, GA paper case, eq. 8's k1 = 2.73e7 N/m",
+        color="C5",
+        ls="-.",
         alpha=0.7,
     )
     ax.set_title(f"Cabin centre, vertical, {SPEED:.0f} m/s")
@@ -416,7 +442,9 @@ def run(args) -> dict:
     sec = s["secondary_frequencies_hz"]
     r = s["ratio_6dof_vs_2dof"]
     aw = s["a_w_m_s2"]
-    print(f"GA six-dof vehicle (16 500 kg) cruising at {SPEED:.0f} m/s, {args.n_seeds} seeds")
+    print(f"GA six-dof vehicle (16 500 kg: {s['masses_kg']['frame']:.0f} kg frame, "
+          f"{s['masses_kg']['carbody']:.0f} kg sprung) cruising at {SPEED:.0f} m/s, "
+          f"{args.n_seeds} seeds")  # fmt: skip
     print(f"  equilibrium gap                 : {1e3 * s['equilibrium_gap_m']:.2f} mm")
     print(
         "  secondary (frame held) [Hz]     : " + ", ".join(f"{k} {v:.2f}" for k, v in sec.items())
@@ -438,7 +466,7 @@ def run(args) -> dict:
     print(
         f"  6-dof / 2-dof matched: max |dev| {r['matched_max_abs_dev']:.2e}, 1-80 Hz total "
         f"{r['matched_total_1_80hz']:.4f};  6-dof / 2-dof GA paper, 1-80 Hz total "
-        f"{r['ga_paper_total_1_80hz']:.3f}"
+        f"{r['ga_paper_total_1_80hz']:.3f} (eq. 8's k1: {r['ga_paper_eq8_k1_total_1_80hz']:.3f})"
     )
     print(
         f"  a_w: Wk vertical {aw['Wk_vertical_6dof']:.4f}"
@@ -457,8 +485,9 @@ def run(args) -> dict:
 
 
 _SIX_DOF_NOTE = (
-    "of the two readings of GA §5.3's masses, the car-body base rides on the frame "
-    "(models.eds_rigid6dof, base='frame') because that one gives the paper's 1 Hz and 30 %"
+    "GA §5.3's springs read as eight on the vehicle (two half-vehicles × four corners, two per "
+    "corner of models.eds_rigid6dof) on the 11 640 kg sprung mass: the reading that gives the "
+    "paper's 1 Hz and 30 % (four on the vehicle would give 0.71 Hz, ζ = 0.21)"
 )
 
 

@@ -27,14 +27,18 @@ def test_outputs_written(six_dof):
     for key, v in saved["band_rms_m_s2"].items():
         v = np.asarray(v)
         assert v.shape == (20,) and np.all(np.isfinite(v)) and np.all(v > 0), key
-    for key in ("Wk_vertical_6dof", "Wd_lateral_6dof", "Wk_vertical_2dof_matched"):
+    for key in ("Wk_vertical_6dof", "Wd_lateral_6dof", "Wk_vertical_2dof_matched",
+                "Wk_vertical_2dof_ga_paper", "Wk_vertical_2dof_ga_paper_eq8_k1"):  # fmt: skip
         assert saved["a_w_m_s2"][key] > 0
 
 
 def test_headline_numbers(six_dof):
     _, _, s = six_dof
-    assert abs(s["equilibrium_gap_m"] - 0.02330) < 1e-4
-    assert 0.9 < s["secondary_frequencies_hz"]["bounce"] < 1.0
+    assert abs(s["equilibrium_gap_m"] - 0.025) < 3.5e-3  # near the nominal 25 mm
+    # GA §5.3: "a nominal natural frequency of 1 Hz and 30 % damping" (11 640 kg sprung)
+    assert abs(s["secondary_frequencies_hz"]["bounce"] - 1.0) < 0.02
+    assert abs(s["secondary_damping_ratio"]["bounce"] - 0.30) < 0.02
+    assert s["masses_kg"] == {"frame": 4860.0, "carbody": 6800.0 + 4840.0}
     assert s["stable"] and s["max_real_pole_1_s"] < 0
     # the six-dof cabin heave is the matched two-dof heave (independent rails, same input mean)
     assert s["ratio_6dof_vs_2dof"]["matched_max_abs_dev"] < 0.05
@@ -57,8 +61,8 @@ def test_headline_rows_of_the_run(six_dof):
 
 def test_six_dof_secondary_is_calibrated():
     s = {
-        "secondary_frequencies_hz": {"bounce": 0.926},
-        "secondary_damping_ratio": {"bounce": 0.278},
+        "secondary_frequencies_hz": {"bounce": 1.00},
+        "secondary_damping_ratio": {"bounce": 0.30},
         "max_real_pole_1_s": -0.1,
         "stable": True,
         "ratio_6dof_vs_2dof": {"matched_total_1_80hz": 1.0},
