@@ -132,9 +132,12 @@ Re λ = −0.035 1/s) and is kept stable only by its coupling to the car body's 
 above the traction links, vertical dampers): with ``carbody_height`` = 0.01 m it grows,
 Re λ = +0.0038 1/s at 20 m/s, +0.043 1/s at 9 m/s — the surge–heave Hurwitz instability of
 GA §5.2 (studies/ga_six_dof_takeoff.py compares the take-off). Take-off (:func:`run` with
-``drives.TakeOff()``, 1 m/s² to 9 m/s) lifts off the wheels at 3.30 s (GA: about 2.9 s; the
-quasi-static lift-off speed, Halbach lift plus LSM attraction at the wheels' 2.94 mm carrying
-the weight, is 3.13 m/s, reached ~0.2 s late because the LSM "rocks back" at the start).
+``drives.TakeOff()``, 1 m/s² to 9 m/s) lifts off the wheels at 3.23 s — all four pads' gaps
+above the contact by its smoothing length; the wheel force is below 1 N from 3.30 s — (GA: about
+2.9 s; the quasi-static lift-off speed, Halbach lift plus LSM attraction at the wheels' 2.94 mm
+carrying the weight, is 3.13 m/s, reached late because the LSM "rocks back" at the start).
+Without motor damping the surge oscillation it leaves decays at 0.034 1/s at 9 m/s, the
+surge mode's Re λ (studies/ga_six_dof_takeoff.py).
 
 Two-dof equivalence: under the same profile on both rails the cabin's vertical acceleration is
 the two-dof heave model's (``heave2dof`` with m1 = m_f, m2 = m_c, k1 =
