@@ -190,7 +190,7 @@ def test_a_real_study_and_a_failing_one(tmp_path, monkeypatch):
     ok, bad = r["outcomes"]
     assert ok.ok and len(ok.rows) >= 5 and ok.figures
     assert all(row.kind in study.KINDS for row in ok.rows)  # every row has a kind
-    assert any(row.quantity.startswith("power law over random walk") for row in ok.rows)
+    assert any(row.quantity.startswith("the two roughness models") for row in ok.rows)
     assert not bad.ok and "exit code" in bad.error
     t = r["tally"]
     assert t["reproduced"] == sum(row.counted for row in ok.rows) > 0

@@ -142,6 +142,7 @@ __all__ = [
     "lsm_rest_gap",
     "levitation_lift",
     "levitated_gap",
+    "levitated_gap_unchecked",
     "levitation_stiffness",
     "lsm_lateral",
     "lsm_lift",
@@ -486,6 +487,19 @@ def _levitated_gap_raw(params, lsm, v, weight):
     return g
 
 
+def _levitated_gap_and_slope(params, lsm, v, weight):
+    g_star = jax.lax.stop_gradient(_levitated_gap_raw(params, lsm, v, weight))
+    slope = jax.lax.stop_gradient(_levitation_slope(params, lsm, g_star, v))
+    return g_star - (levitation_lift(params, lsm, g_star, v) - weight) / slope, slope
+
+
+def levitated_gap_unchecked(params: HalbachParams, lsm: LSMLift, v, weight) -> jax.Array:
+    """:func:`levitated_gap` without its checks [m] (for kernels that check the result
+    themselves: out of range or NaN where the vehicle cannot levitate). Source: GA eqs. 9–10
+    and GA §2 (docs/design-notes.md "One GA vehicle")."""
+    return _levitated_gap_and_slope(params, lsm, as_float(v), as_float(weight))[0]
+
+
 def levitated_gap(params: HalbachParams, lsm: LSMLift, v, weight) -> jax.Array:
     r"""The upper air clearance [m] at which Halbach lift plus LSM attraction carry ``weight``
     [N] at speed ``v`` [m/s]: :func:`levitation_lift` = W (GA eqs. 9–10 and GA §2's LSM
@@ -521,9 +535,7 @@ def levitated_gap(params: HalbachParams, lsm: LSMLift, v, weight) -> jax.Array:
                 f"weight must lie between the levitation force at gap = gap_max and at gap = 0 "
                 f"for this speed, [{_fmt(lo)}, {_fmt(hi)}] N; got {_fmt(weight)} N"
             )
-    g_star = jax.lax.stop_gradient(_levitated_gap_raw(params, lsm, v, weight))
-    slope = jax.lax.stop_gradient(_levitation_slope(params, lsm, g_star, v))
-    gap = g_star - (levitation_lift(params, lsm, g_star, v) - weight) / slope
+    gap, slope = _levitated_gap_and_slope(params, lsm, v, weight)
     if not is_concrete(gap):
         bad = ~jnp.isfinite(gap) | (gap < 0) | (gap > params.gap_max) | (slope >= 0)
         return runtime_check(

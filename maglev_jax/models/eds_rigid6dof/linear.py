@@ -40,7 +40,7 @@ def _check_speed(v):
 def _equilibrium_kernel(params, v, x_start):
     p = params
     weight = p.mass * p.gravity
-    gap = halbach.levitated_gap(p.halbach, p.lsm, v, weight)  # traced: out of range if infeasible
+    gap = halbach.levitated_gap_unchecked(p.halbach, p.lsm, v, weight)  # checked below
     z = gap - p.halbach.centred_gap
     lag = halbach.drag(p.halbach, gap, v) / p.thrust_a  # thrust a·lag balances the drag
     y = jnp.zeros(24, dtype=jnp.result_type(float))
