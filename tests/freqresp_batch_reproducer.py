@@ -16,7 +16,7 @@ import numpy as np  # noqa: E402
 from maglev_jax.models import heave2dof  # noqa: E402
 
 method = sys.argv[1] if len(sys.argv) > 1 else "auto"
-p = heave2dof.Params.ga_urban_maglev("half")
+p = heave2dof.Params.ga_urban_maglev("half", k1="eq8")  # the printed design: no force-law solve
 w = 2 * np.pi * np.geomspace(0.5, 50, 64)
 
 

@@ -493,6 +493,16 @@ def _levitated_gap_and_slope(params, lsm, v, weight):
     return g_star - (levitation_lift(params, lsm, g_star, v) - weight) / slope, slope
 
 
+@jax.jit
+def _levitation_kernel(params, lsm, v, weight):
+    # one compiled kernel for the concrete path (eagerly, its few dozen small ops would each
+    # compile on first use): the gap, the slope there, the attainable range, the stiffness
+    gap, slope = _levitated_gap_and_slope(params, lsm, v, weight)
+    hi = levitation_lift(params, lsm, 0.0, v)
+    lo = levitation_lift(params, lsm, params.gap_max, v)
+    return gap, slope, hi, lo
+
+
 def levitated_gap_unchecked(params: HalbachParams, lsm: LSMLift, v, weight) -> jax.Array:
     """:func:`levitated_gap` without its checks [m] (for kernels that check the result
     themselves: out of range or NaN where the vehicle cannot levitate). Source: GA eqs. 9–10
@@ -522,37 +532,38 @@ def levitated_gap(params: HalbachParams, lsm: LSMLift, v, weight) -> jax.Array:
     v, weight = as_float(v), as_float(weight)
     check_finite("v", v)
     check_finite("weight", weight)
-    if is_concrete((params, lsm, v, weight)):
-        vv = np.asarray(v, dtype=float)
-        if np.any(vv == 0):
-            raise ValueError(f"v must be nonzero: the Halbach arrays give no lift at rest; got "
-                             f"{_fmt(v)}")  # fmt: skip
-        hi = np.asarray(levitation_lift(params, lsm, 0.0, v))
-        lo = np.asarray(levitation_lift(params, lsm, params.gap_max, v))
-        ww = np.asarray(weight, dtype=float)
-        if np.any(ww > hi) or np.any(ww < lo):
-            raise ValueError(
-                f"weight must lie between the levitation force at gap = gap_max and at gap = 0 "
-                f"for this speed, [{_fmt(lo)}, {_fmt(hi)}] N; got {_fmt(weight)} N"
-            )
-    gap, slope = _levitated_gap_and_slope(params, lsm, v, weight)
-    if not is_concrete(gap):
+    if not is_concrete((params, lsm, v, weight)):
+        gap, slope = _levitated_gap_and_slope(params, lsm, v, weight)
         bad = ~jnp.isfinite(gap) | (gap < 0) | (gap > params.gap_max) | (slope >= 0)
         return runtime_check(
             gap, bad, "levitated_gap: no stable levitated equilibrium in [0, 2(h - d_tr)] for "
             "this speed v [m/s] and weight [N] (too slow to levitate, or v = 0)"
         )  # fmt: skip
-    if is_concrete(gap):
-        gg, ss = np.asarray(gap), np.asarray(slope)
-        if np.any(~np.isfinite(gg)) or np.any(gg < 0) or np.any(gg > float(params.gap_max)):
-            raise ValueError(f"weight: no levitated equilibrium in [0, gap_max] (got gap "
-                             f"{_fmt(gg)} m)")  # fmt: skip
-        if np.any(ss >= 0):
-            raise ValueError(
-                "lsm: the levitated equilibrium is statically unstable (the LSM attraction's "
-                "negative stiffness exceeds the Halbach stiffness)"
-            )
-    return gap
+    return jnp.asarray(_concrete_levitation(params, lsm, v, weight)[0])
+
+
+def _concrete_levitation(params, lsm, v, weight):
+    """(gap, slope of the total lift there) for concrete arguments, checked (ValueError)."""
+    vv = np.asarray(v, dtype=float)
+    if np.any(vv == 0):
+        raise ValueError(f"v must be nonzero: the Halbach arrays give no lift at rest; got "
+                         f"{_fmt(v)}")  # fmt: skip
+    gap, slope, hi, lo = (np.asarray(x) for x in _levitation_kernel(params, lsm, v, weight))
+    ww = np.asarray(weight, dtype=float)
+    if np.any(ww > hi) or np.any(ww < lo):
+        raise ValueError(
+            f"weight must lie between the levitation force at gap = gap_max and at gap = 0 "
+            f"for this speed, [{_fmt(lo)}, {_fmt(hi)}] N; got {_fmt(weight)} N"
+        )
+    if np.any(~np.isfinite(gap)) or np.any(gap < 0) or np.any(gap > float(params.gap_max)):
+        raise ValueError(f"weight: no levitated equilibrium in [0, gap_max] (got gap "
+                         f"{_fmt(gap)} m)")  # fmt: skip
+    if np.any(slope >= 0):
+        raise ValueError(
+            "lsm: the levitated equilibrium is statically unstable (the LSM attraction's "
+            "negative stiffness exceeds the Halbach stiffness)"
+        )
+    return gap, slope
 
 
 def levitation_stiffness(params: HalbachParams, lsm: LSMLift, v, weight) -> jax.Array:
@@ -562,8 +573,13 @@ def levitation_stiffness(params: HalbachParams, lsm: LSMLift, v, weight) -> jax.
     the magnetic lift and change in gap"), without the series support and track stiffnesses the
     paper adds but does not give (docs/design-notes.md "One GA vehicle"). By JAX autodiff;
     arguments as :func:`levitated_gap`."""
+    v, weight = as_float(v), as_float(weight)
+    if is_concrete((params, lsm, v, weight)):
+        check_finite("v", v)
+        check_finite("weight", weight)
+        return -jnp.asarray(_concrete_levitation(params, lsm, v, weight)[1])
     gap = levitated_gap(params, lsm, v, weight)
-    return -_levitation_slope(params, lsm, gap, as_float(v))
+    return -_levitation_slope(params, lsm, gap, v)
 
 
 # --------------------------------------------------------------------------------------------

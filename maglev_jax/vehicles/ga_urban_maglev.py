@@ -36,10 +36,12 @@ nominal gap near 25 mm) and report eq. 8's value beside it (:data:`EQ8_K1`).
 
 from __future__ import annotations
 
+import functools
+
 import jax
 import jax.numpy as jnp
 
-from .._checks import check_choice
+from .._checks import check_choice, is_concrete
 from ..constants import STANDARD_GRAVITY
 from ..magnets import halbach
 
@@ -149,6 +151,21 @@ def heave2dof_fields(load: str = "half", speed=20.0, *, primary: str = "linear",
     F1 = −(k1 δ + k12 δ² + k13 δ³) with k12 = −T''/2 [N/m²], k13 = −T'''/6 [N/m³], T the total
     lift against the gap (autodiff)."""
     check_choice("primary", primary, ("linear", "cubic"))
+    check_choice("load", load, LOADS)
+    check_choice("lsm", lsm, ("gap", "constant"))
+    if is_concrete((speed, gravity)) and jnp.ndim(speed) == 0 and jnp.ndim(gravity) == 0:
+        # a preset at a concrete speed: computed once (eagerly, even inside a trace) and cached
+        return dict(_concrete_fields(load, float(speed), primary, lsm, float(gravity)))
+    return _fields(load, speed, primary, lsm, gravity)
+
+
+@functools.lru_cache(maxsize=256)
+def _concrete_fields(load, speed, primary, lsm, gravity):
+    with jax.ensure_compile_time_eval():
+        return {k: float(v) for k, v in _fields(load, speed, primary, lsm, gravity).items()}
+
+
+def _fields(load, speed, primary, lsm, gravity):
     fields = {
         "m1": PRIMARY_MASS,
         "m2": sprung_mass(load),
