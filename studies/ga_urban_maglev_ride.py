@@ -40,6 +40,7 @@ import numpy as np
 from maglev_jax import guideway, lti, plotting, ride, study
 from maglev_jax.models import heave2dof
 from maglev_jax.study import fmt, holds, near, ours_only, within
+from maglev_jax.vehicles import ga_urban_maglev as ga
 
 STUDY = study.Study("ga_urban_maglev_ride", paper="ga", kind="reproduction", order=1)
 
@@ -278,8 +279,6 @@ def summarise(r):
         load: {f"{v:g}": float(r["k1_table"][i, j]) for i, v in enumerate(K1_SPEEDS)}
         for j, load in enumerate(LOADS)
     }
-    from maglev_jax.vehicles import ga_urban_maglev as ga
-
     out["eq8_k1_n_m"] = ga.EQ8_K1
     out["sperling_wz"] = by_case(r["wz"])
     out["wk_rms_m_s2"] = by_case(r["a_wk"])

@@ -470,7 +470,9 @@ def levitation_lift(params: HalbachParams, lsm: LSMLift, gap, v) -> jax.Array:
 
 
 def _levitation_slope(params, lsm, gap, v):
-    return jax.grad(lambda g: levitation_lift(params, lsm, g, v))(gap)
+    # elementwise d(lift)/d(gap): the gradient of the sum, the lift of each element depending
+    # on its own gap only (so arrays of speeds or weights work as scalars do)
+    return jax.grad(lambda g: jnp.sum(levitation_lift(params, lsm, g, v)))(gap)
 
 
 def _levitated_gap_raw(params, lsm, v, weight):

@@ -132,8 +132,7 @@ class Params(ParamModule):
         check_choice("k1", k1, ("force_law", "eq8"))
         if k1 == "force_law":
             return cls(**ga.heave2dof_fields(load, speed, primary=primary))
-        fields = {"m1": ga.PRIMARY_MASS, "m2": ga.sprung_mass(load), "k1": ga.EQ8_K1,
-                  "c1": 0.0, **ga.secondary(load), "k1_2": 0.0, "k1_3": 0.0}  # fmt: skip
+        fields = ga.suspension_fields(load, ga.EQ8_K1)
         if primary == "cubic":
             fields["k1_2"], fields["k1_3"] = cubic_primary_coefficients(ga.EQ8_K1)
         return cls(**fields)

@@ -61,6 +61,7 @@ __all__ = [
     "levitated_gap",
     "primary_stiffness",
     "heave2dof_fields",
+    "suspension_fields",
 ]
 
 #: Load cases of the ride study (GA §3.4).
@@ -165,16 +166,16 @@ def _concrete_fields(load, speed, primary, lsm, gravity):
         return {k: float(v) for k, v in _fields(load, speed, primary, lsm, gravity).items()}
 
 
+def suspension_fields(load: str = "half", k1=0.0) -> dict:
+    """The ``models.heave2dof.Params`` fields of this vehicle for ``load`` with a given primary
+    stiffness ``k1`` [N/m] (linear primary, c1 = 0; masses and secondary as the module docstring,
+    GA eq. 8, §3.3–3.4; no physical units of its own — each field in its unit)."""
+    return {"m1": PRIMARY_MASS, "m2": sprung_mass(load), "k1": k1, "c1": 0.0, **secondary(load),
+            "k1_2": 0.0, "k1_3": 0.0}  # fmt: skip
+
+
 def _fields(load, speed, primary, lsm, gravity):
-    fields = {
-        "m1": PRIMARY_MASS,
-        "m2": sprung_mass(load),
-        "k1": primary_stiffness(speed, load, lsm=lsm, gravity=gravity),
-        "c1": 0.0,
-        **secondary(load),
-        "k1_2": 0.0,
-        "k1_3": 0.0,
-    }
+    fields = suspension_fields(load, primary_stiffness(speed, load, lsm=lsm, gravity=gravity))
     if primary == "cubic":
         fields["k1_2"], fields["k1_3"] = _cubic(speed, load, lsm, gravity)
     return fields
