@@ -120,6 +120,8 @@ NEWTON_KLEINMAN_STEPS = 2
 MAX_STATES = 50
 # Relative tolerance for the symmetry checks of Q and R.
 _SYM_RTOL = 1e-8
+# The out-of-jit solver that the MAX_STATES message points to.
+_CARE_ALTERNATIVE = "scipy.linalg.solve_continuous_are(A, B, Q, R, s=N) (or control.lqr)"
 
 
 # ---------------------------------------------------------------------------------------------
@@ -127,12 +129,24 @@ _SYM_RTOL = 1e-8
 # ---------------------------------------------------------------------------------------------
 
 
-def _prepare(A: Any, B: Any, Q: Any, R: Any, N: Any):
-    """Convert to a common float dtype, check shapes (always) and values (when concrete)."""
+def _prepare(
+    A: Any,
+    B: Any,
+    Q: Any,
+    R: Any,
+    N: Any,
+    *,
+    who: str = "lqr/care",
+    alternative: str = _CARE_ALTERNATIVE,
+):
+    """Convert to a common float dtype, check shapes (always) and values (when concrete).
+
+    ``who`` names the caller and ``alternative`` the out-of-jit solver in the messages (the
+    discrete-time :mod:`~maglev_jax.control.dlqr` passes its own)."""
     arrays = [jnp.asarray(x) for x in (A, B, Q, R) + (() if N is None else (N,))]
     dt = jnp.result_type(*arrays, float)
     if jnp.issubdtype(dt, jnp.complexfloating):
-        raise TypeError("lqr/care support real matrices only")
+        raise TypeError(f"{who} support real matrices only")
     A, B, Q, R = (x.astype(dt) for x in arrays[:4])
     if A.ndim != 2 or A.shape[0] != A.shape[1]:
         raise ValueError(f"A must be a square (n, n) matrix; got shape {A.shape}")
@@ -141,10 +155,9 @@ def _prepare(A: Any, B: Any, Q: Any, R: Any, N: Any):
         raise ValueError("A must have at least one state (n >= 1); got shape (0, 0)")
     if n > MAX_STATES:
         raise ValueError(
-            f"A has n = {n} states, above MAX_STATES = {MAX_STATES} for lqr/care: its Lyapunov "
+            f"A has n = {n} states, above MAX_STATES = {MAX_STATES} for {who}: its Lyapunov "
             f"solves build a dense n² × n² = {n * n} × {n * n} matrix ({n**4 * 8 / 1e9:.3g} GB "
-            "in float64, several times that at peak). Outside jit use "
-            "scipy.linalg.solve_continuous_are(A, B, Q, R, s=N) (or control.lqr), or reduce "
+            f"in float64, several times that at peak). Outside jit use {alternative}, or reduce "
             "the model"
         )
     if B.ndim == 1 and B.shape[0] == n:
