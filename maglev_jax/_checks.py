@@ -61,17 +61,22 @@ def _show(v: np.ndarray) -> str:
     return repr(v.item()) if v.size == 1 else np.array2string(v, threshold=6)
 
 
-def check_positive(name: str, x: Any, *, allow_zero: bool = False, unit: str = "") -> None:
+def check_positive(
+    name: str, x: Any, *, allow_zero: bool = False, unit: str = "", allow_inf: bool = False
+) -> None:
     """Raise ``ValueError`` naming ``name`` unless every value of ``x`` is finite and > 0
-    (>= 0 with ``allow_zero``). Skipped for traced values."""
+    (>= 0 with ``allow_zero``; +inf also accepted with ``allow_inf``: "no limit"). Skipped for
+    traced values."""
     if not is_concrete(x):
         return
     v = _values(x)
-    bad = ~np.isfinite(v) | ((v < 0) if allow_zero else (v <= 0))
+    finite = np.isfinite(v) | (allow_inf & (v == np.inf))
+    bad = ~finite | ((v < 0) if allow_zero else (v <= 0))
     if np.any(bad):
         rel = ">= 0" if allow_zero else "> 0"
         u = f" {unit}" if unit else ""
-        raise ValueError(f"{name} must be finite and {rel}{u}; got {_show(v)}")
+        what = f"{rel}{u} (or inf)" if allow_inf else f"finite and {rel}{u}"
+        raise ValueError(f"{name} must be {what}; got {_show(v)}")
 
 
 def check_finite(name: str, x: Any) -> None:
@@ -175,4 +180,3 @@ def concrete_scalar(name: str, x: Any, *, caller: str, unit: str = "") -> float:
         raise ValueError(f"{name} must be a single value; got shape {np.shape(x)}")
     check_positive(name, x, allow_zero=True, unit=unit)
     return float(np.asarray(x).reshape(()))
-

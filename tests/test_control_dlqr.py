@@ -153,9 +153,7 @@ def test_discretized_cost_equals_continuous_cost_along_a_trajectory():
 
         def rhs(_, y, uk=uk):
             xx = y[:n]
-            return np.concatenate(
-                [A @ xx + B @ uk, [xx @ Q @ xx + uk @ R @ uk + 2 * xx @ N @ uk]]
-            )
+            return np.concatenate([A @ xx + B @ uk, [xx @ Q @ xx + uk @ R @ uk + 2 * xx @ N @ uk]])
 
         sol = si.solve_ivp(
             rhs, (0.0, dt), np.concatenate([z, [0.0]]), method="DOP853", rtol=1e-12, atol=1e-14
@@ -169,7 +167,7 @@ def test_discretize_lq_without_N_and_dt_validation():
     A, B, Q, R, _ = _continuous(2, 1, False)
     out = discretize_lq(A, B, Q, R, None, 0.01)
     out0 = discretize_lq(A, B, Q, R, np.zeros((2, 1)), 0.01)
-    for X, Y in zip(out, out0):
+    for X, Y in zip(out, out0, strict=True):
         np.testing.assert_array_equal(X, Y)
     for bad in (0.0, -0.1, np.nan):
         with pytest.raises(ValueError, match=r"^dt\b"):
@@ -253,7 +251,7 @@ def test_delay_design_matches_scipy_construction(n, m, with_n):
 
 def _fd_check(f, args, argnums, rng, h=1e-6, rtol=1e-5, symmetric=()):
     grads = jax.jit(jax.grad(f, argnums=argnums))(*map(jnp.asarray, args))
-    for i, g in zip(argnums, grads):
+    for i, g in zip(argnums, grads, strict=True):
         assert np.shape(g) == np.shape(args[i])
         for _ in range(2):
             D = rng.standard_normal(np.shape(args[i]))
@@ -275,8 +273,9 @@ def test_dlqr_gradient_matches_finite_differences():
         K, S, _ = dlqr(A, B, Q, R, N)
         return jnp.sum(K**2) + jnp.trace(S)
 
-    grads = _fd_check(f, [A, B, Q, R, N], (0, 1, 2, 3, 4), np.random.default_rng(3),
-                      symmetric=(2, 3))
+    grads = _fd_check(
+        f, [A, B, Q, R, N], (0, 1, 2, 3, 4), np.random.default_rng(3), symmetric=(2, 3)
+    )
     np.testing.assert_allclose(grads[2], grads[2].T, atol=1e-12)
     np.testing.assert_allclose(grads[3], grads[3].T, atol=1e-12)
 
@@ -305,8 +304,14 @@ def test_sampled_data_gradient_incl_dt_matches_finite_differences(delay):
 
     # h = 1e-5: the delay design's S is ill-conditioned (cond ~ 1e20, a zero closed-loop pole),
     # so f carries ~1e-13 relative round-off, which h = 1e-6 would amplify to ~1e-6
-    _fd_check(f, [A, B, Q, R, N, dt], (0, 1, 2, 3, 4, 5), np.random.default_rng(8), h=1e-5,
-              symmetric=(2, 3))
+    _fd_check(
+        f,
+        [A, B, Q, R, N, dt],
+        (0, 1, 2, 3, 4, 5),
+        np.random.default_rng(8),
+        h=1e-5,
+        symmetric=(2, 3),
+    )
 
 
 def test_jit_and_vmap_match_loop():
@@ -321,9 +326,7 @@ def test_jit_and_vmap_match_loop():
         np.testing.assert_allclose(Sb[j], S, rtol=1e-9, atol=1e-12)
     # vmap over a Q scale, delay design, and gradients under vmap
     scales = jnp.array([0.5, 1.0, 4.0])
-    g = jax.jit(
-        jax.vmap(lambda s: dlqr_continuous_cost(A, B, s * Q, R, N, 0.01, delay=True)[0])
-    )
+    g = jax.jit(jax.vmap(lambda s: dlqr_continuous_cost(A, B, s * Q, R, N, 0.01, delay=True)[0]))
     Kd = g(scales)
     np.testing.assert_allclose(
         Kd[2], dlqr_continuous_cost(A, B, 4.0 * Q, R, N, 0.01, delay=True)[0], rtol=1e-9
@@ -387,8 +390,9 @@ def test_state_count_limit_names_the_discrete_solver():
         dare(0.5 * np.eye(n), np.ones((n, 1)), np.eye(n), np.eye(1))
     # the delay design's augmented state counts: 49 states + 2 inputs = 51
     with pytest.raises(ValueError, match=r"^A has n = 51 states"):
-        dlqr_continuous_cost(-np.eye(49), np.ones((49, 2)), np.eye(49), np.eye(2), None, 0.1,
-                             delay=True)
+        dlqr_continuous_cost(
+            -np.eye(49), np.ones((49, 2)), np.eye(49), np.eye(2), None, 0.1, delay=True
+        )
 
 
 # ---------------------------------------------------------------------------------------------

@@ -356,9 +356,7 @@ def dare(A: Any, B: Any, Q: Any, R: Any, N: Any = None) -> jax.Array:
     return _check_result(*_dlqr_core(A, B, Q, R, N))[1]
 
 
-def dlqr(
-    A: Any, B: Any, Q: Any, R: Any, N: Any = None
-) -> tuple[jax.Array, jax.Array, jax.Array]:
+def dlqr(A: Any, B: Any, Q: Any, R: Any, N: Any = None) -> tuple[jax.Array, jax.Array, jax.Array]:
     r"""Discrete-time LQR design, python-control's ``K, S, E = control.dlqr(A, B, Q, R, N)``.
 
     Minimises :math:`\sum_k (x_k^\top Q x_k + u_k^\top R u_k + 2 x_k^\top N u_k)` for

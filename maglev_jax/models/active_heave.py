@@ -39,7 +39,9 @@ import jax.numpy as jnp
 from .. import lti
 from .._checks import as_float, check_finite, check_positive, is_concrete
 from .._params import ParamModule
+from ..control.dlqr import dlqr_continuous_cost
 from ..control.lqr import lqr
+from ..control.sampled import SampledLoop
 
 __all__ = [
     "Params",
@@ -57,6 +59,17 @@ __all__ = [
     "closed_loop",
     "lqr_gain",
     "guideway_step",
+    "TABLE3_H",
+    "TABLE3_GAINS",
+    "PAPER_GAIN_STATES",
+    "SENSORS",
+    "SAMPLING_PERIOD",
+    "measured_state_matrix",
+    "paper_gains",
+    "sampled_gain",
+    "default_washout",
+    "as_built",
+    "as_built_step",
 ]
 
 #: The model contract (docs/contract.md): linear only (:func:`state_space`).
@@ -324,3 +337,195 @@ def guideway_step(sys: lti.StateSpace, duration=4.0, dt=1e-3, height=1.0) -> dic
     out = {name: y[:, i] for i, name in enumerate(g.outputs)}
     x1 = out["gap"] + h
     return {"t": jnp.arange(n) * dt, "truck": x1, "carbody": x1 + out["carbody_disp_rel"], **out}
+
+
+# --------------------------------------------------------------------------------------------
+# the controller as built (Nagai 1990 §2): a 50 Hz microcomputer, four sensors, PWM valves
+# --------------------------------------------------------------------------------------------
+
+#: The rig's sampling period [s]: "the sampling frequency ... is determined to be 50 Hz so that the
+#: sampling time 20 msec is long enough to realize the advanced control" (Nagai 1990 §2).
+SAMPLING_PERIOD = 0.02
+
+#: The state order of the paper's gains f1…f5 (Table 3), inferred (docs/design-notes.md, "Nagai
+#: as built"): f2 is "the car absolute vertical velocity feedback gain" and f3 "the acceleration
+#: feedback gain" (§2), and the four sensors measure Δx2 (potentiometer), ẍ2 and ẍ1
+#: (accelerometers) and Δx1 (gap sensor), the velocities ẋ2, ẋ1 "calculated from the measured
+#: acceleration". So (Δx2, ẋ2, ẍ2, Δx1, ẋ1) [m, m/s, m/s², m, m/s]: every one a measured signal,
+#: and a full state (the pressure P enters through ẍ2). Units of the gains with u in Pa: [Pa/m,
+#: Pa/(m/s), Pa/(m/s²), Pa/m, Pa/(m/s)].
+PAPER_GAIN_STATES = ("carbody_disp_rel", "carbody_vel", "carbody_acc", "gap", "truck_vel")
+
+#: The rig's four sensors (Nagai 1990 Fig. 2: potentiometer No. 9, accelerometers No. 4, gap
+#: sensor No. 14), as outputs of :func:`state_space`.
+SENSORS = ("carbody_disp_rel", "carbody_acc", "gap", "truck_acc")
+
+#: Table 3's weights H (MLU001), as printed [the paper's unit of H].
+TABLE3_H = (0.5e14, 1.0e14, 5.0e14, 10.0e14)
+
+#: Table 3's optimal gains f1…f5 (rows, over :data:`PAPER_GAIN_STATES`) for each H of
+#: :data:`TABLE3_H` (columns), read from the raw text of the table (its 20 numbers, in the text's
+#: order column by column for f1/f2 and row by row for f3…f5; each row is monotonic in H). The
+#: f1 entry at H = 1.0e14 prints as "o .I.60x108": its first digit is illegible (0.160e8 would
+#: break f1's monotonic rise, 0.460e8 keeps it), so it is NaN here and left out of every fit.
+#: Units as :data:`PAPER_GAIN_STATES` with the paper's unit of u.
+TABLE3_GAINS = (
+    (0.277e8, float("nan"), 0.130e9, 0.195e9),
+    (0.600e7, 0.990e7, 0.206e8, 0.429e8),
+    (0.215e6, 0.315e6, 0.661e6, 0.867e6),
+    (-0.179e9, -0.263e9, -0.608e9, -0.861e9),
+    (-0.405e7, -0.515e7, -0.717e7, -0.730e7),
+)
+
+
+def measured_state_matrix(params: Params) -> jax.Array:
+    """The (5, 5) matrix M with (Δx2, ẋ2, ẍ2, Δx1, ẋ1) = M x over ``STATES`` (the paper's gain
+    coordinates :data:`PAPER_GAIN_STATES`, [m, m/s, m/s², m, m/s]); invertible because ẍ2 carries
+    the pressure A0·P/m2. Source: Nagai 1990 eqs. 1–4 (module docstring)."""
+    C = state_space(params).C
+    e = jnp.eye(5, dtype=C.dtype)
+    return jnp.stack([e[1], e[3], C[0], e[0], e[2]])
+
+
+def paper_gains(params: Params, K) -> jax.Array:
+    """The gains F (5,) in the paper's coordinates (:data:`PAPER_GAIN_STATES`) of the state
+    feedback u = −K x: F = K_x M⁻¹ (:func:`measured_state_matrix`), K_x the first five columns of
+    ``K`` (1, 5) or (1, 6) (a delay-aware gain's last column, on the previous command, is not a
+    state of the paper). Units [Pa/m] on Δx2 and Δx1, [Pa/(m/s)] on the velocities,
+    [Pa/(m/s²)] on ẍ2. Source: Nagai 1990
+    Table 3's layout (f1…f5)."""
+    K = jnp.asarray(K).reshape(1, -1)
+    if K.shape[1] not in (5, 6):
+        raise ValueError(f"K must have 5 or 6 columns (STATES, + previous command); got {K.shape}")
+    return jnp.linalg.solve(measured_state_matrix(params).T, K[0, :5])
+
+
+def sampled_gain(params: Params, H, mu=1.0, *, period=SAMPLING_PERIOD, delay=True) -> jax.Array:
+    r"""The sampled-data LQR of our eq. 6 at the sampling period T: the plant and the cost
+    (:func:`performance_weights`) discretised exactly for a zero-order-hold command
+    (:func:`maglev_jax.control.dlqr.dlqr_continuous_cost`), optionally with one sample of
+    computation delay. Returns K (1, 5) on ``STATES`` (u_k = −K x_k, ``delay=False``) or (1, 6) on
+    (``STATES``, u_{k−1}) (``delay=True``: the command computed at t_k acts from t_{k+1}); units
+    [Pa/m, Pa/m, Pa/(m/s), Pa/(m/s), Pa/Pa, Pa/Pa]. ``period`` T [s] > 0. Differentiable in H,
+    μ, T and the parameters. As T → 0 without delay it tends to :func:`lqr_gain` (tested).
+    Source: Nagai 1990 §2 (50 Hz microcomputer); Franklin, Powell & Workman 1998 §9 (sampled
+    LQR)."""
+    check_positive("period", period, unit="s")
+    Q, R, N = performance_weights(params, H, mu)
+    sys = state_space(params)
+    A, Bu = sys.A, sys.B[:, :1]
+    t = jnp.stack([jnp.ones_like(params.A0)] * 4 + [params.A0 / params.Cs])  # as lqr_gain
+    At = A * t[None, :] / t[:, None]
+    Kt, _, _ = dlqr_continuous_cost(
+        At, Bu / t[:, None], Q * t[None, :] * t[:, None], R, N * t[:, None], as_float(period),
+        delay=delay,
+    )  # fmt: skip
+    scale = jnp.concatenate([t, jnp.ones((Kt.shape[1] - 5,), t.dtype)])
+    return Kt / scale[None, :]
+
+
+def default_washout(params: Params) -> jax.Array:
+    """The washout time constant [s] of the velocity integrators: the corner 1/(2πτ) a decade
+    below the model's lowest uncoupled natural frequency (1.07 s lab, 1.06 s MLU001). Our
+    choice (the paper only says the velocities are "calculated from the measured acceleration"):
+    an accelerometer's offset makes a pure integrator drift, so a real one leaks. Source: Nagai
+    1990 §2; the decade rule for high-pass corners."""
+    f2, f1 = natural_frequencies_hz(params)
+    return 10.0 / (2 * jnp.pi * jnp.minimum(f1, f2))
+
+
+def as_built(
+    params: Params,
+    K,
+    *,
+    period=SAMPLING_PERIOD,
+    delay=True,
+    velocity: str = "integrated",
+    washout=None,
+    u_max=jnp.inf,
+    substeps: int = 20,
+) -> SampledLoop:
+    r"""The rig's loop (Nagai 1990 §2) as a :class:`~maglev_jax.control.sampled.SampledLoop`:
+    the continuous plant :func:`state_space` (disturbance: the guideway velocity ẋ0 [m/s];
+    outputs ``OUTPUTS``) under the microcomputer sampling every ``period`` T [s].
+
+    - ``K``: a state-feedback gain (1, 5) on ``STATES`` (e.g. :func:`lqr_gain`, or
+      :func:`sampled_gain` with ``delay=False``), or (1, 6) with the previous command (a
+      delay-aware :func:`sampled_gain`, ``delay=True``). It is applied in the paper's coordinates
+      F = :func:`paper_gains` — on measured signals, as the microcomputer did.
+    - ``velocity="integrated"`` (the rig): the four :data:`SENSORS` are sampled; ẋ2 and ẋ1 are
+      their accelerations integrated by the trapezoidal rule with a washout (leak) of time
+      constant ``washout`` [s] (default :func:`default_washout`; ``inf``: a pure integrator),
+      v̂_k = λ v̂_{k−1} + (T/2)(a_k + a_{k−1}), λ = e^{−T/τ} — four controller states.
+      ``"true"``: the five coordinates are read exactly (the velocities as if measured).
+    - ``delay``: one sample of computation delay (the command reaches the valve one period later).
+    - ``u_max`` [Pa]: the valve command saturates at ±u_max (simulation only). The valve is the
+      PWM pair as an averaged model: the command is the duty-cycle average over the period, held
+      (zero-order hold). Why averaged, not switched: the PWM carrier is not given, and the chamber
+      (cut-off 0.74 Hz lab, 2.54 Hz MLU001) passes a 50 Hz-or-faster carrier ripple attenuated
+      by more than 30 dB.
+    - ``substeps``: plant sub-steps per period for the simulation and the spectrum.
+
+    Source: Nagai 1990 §2 (Fig. 2's apparatus), Table 3 (the gains' layout).
+    """
+    from .._checks import check_choice
+
+    check_choice("velocity", velocity, ("integrated", "true"))
+    check_positive("period", period, unit="s")
+    K = jnp.asarray(K).reshape(1, -1)
+    if K.shape[1] == 6 and not delay:
+        raise ValueError("K has 6 columns (a delay-aware gain) but delay=False: pass delay=True")
+    if K.shape[1] not in (5, 6):
+        raise ValueError(f"K must have shape (1, 5) or (1, 6); got {K.shape}")
+    sys = state_space(params)
+    F = paper_gains(params, K)
+    f1, f2, f3, f4, f5 = F
+    T = as_float(period)
+    fu = K[0, 5] if K.shape[1] == 6 else jnp.zeros_like(T)
+    Eu = -fu.reshape(1, 1)
+    plant = dict(A=sys.A, Bu=sys.B[:, :1], bw=sys.B[:, 1], Co=sys.C, Do=sys.D[:, :1])
+    common = dict(period=T, u_max=u_max, delay=delay, substeps=substeps, outputs=OUTPUTS)
+    if velocity == "true":
+        z = jnp.zeros((0, 0))
+        return SampledLoop(
+            **plant, Cy=measured_state_matrix(params), Ac=z, Bc=jnp.zeros((0, 5)),
+            Cc=jnp.zeros((1, 0)), Dc=-F[None, :], Eu=Eu, **common,
+        )  # fmt: skip
+    tau = default_washout(params) if washout is None else as_float(washout)
+    check_positive("washout", tau, unit="s", allow_inf=True)
+    lam = jnp.exp(-T / tau)
+    h = T / 2
+    o = jnp.zeros_like(T)
+    idx = {name: i for i, name in enumerate(OUTPUTS)}
+    Cy = jnp.stack([sys.C[idx[s]] for s in SENSORS])  # Δx2, ẍ2, Δx1, ẍ1
+    # controller state c_k = (v̂2_{k−1}, v̂1_{k−1}, ẍ2_{k−1}, ẍ1_{k−1})
+    Ac = jnp.array([[lam, o, h, o], [o, lam, o, h], [o, o, o, o], [o, o, o, o]])
+    Bc = jnp.array([[o, h, o, o], [o, o, o, h], [o, 1 + o, o, o], [o, o, o, 1 + o]])
+    Cc = -jnp.stack([f2 * lam, f5 * lam, f2 * h, f5 * h])[None, :]
+    Dc = -jnp.stack([f1, f3 + f2 * h, f4, f5 * h])[None, :]
+    return SampledLoop(**plant, Cy=Cy, Ac=Ac, Bc=Bc, Cc=Cc, Dc=Dc, Eu=Eu, **common)
+
+
+def as_built_step(params: Params, loop: SampledLoop, duration=5.0, height=1.0, *, n_periods=None):
+    r"""Guideway step x0 = h·1(t) through the hybrid loop :func:`as_built` (as
+    :func:`guideway_step`: the step is the jump Δx1(0⁺) = −h, read by the first sample), with the
+    valve saturation. Returns ``{"t", "truck", "carbody", "u", <every output>}``: absolute
+    displacements [m] (both settle at h), ``u`` the saturated command per sample [Pa], ``t`` [s]
+    at the sub-step instants; ``duration`` [s], ``height`` h [m]. Source: Nagai 1990 Fig. 4 (the
+    rig's step responses). Under ``jit``/``vmap`` the period may be traced: pass ``n_periods``
+    (the number of sampling periods) instead of relying on ``duration``."""
+    check_positive("duration", duration, unit="s")
+    check_finite("height", height)
+    if n_periods is None:
+        if not is_concrete(loop.period):
+            raise ValueError(
+                "as_built_step: the loop's period is traced (inside jit/vmap); pass n_periods"
+            )
+        n_periods = int(round(float(duration) / float(loop.period)))
+    n = n_periods
+    h = as_float(height)
+    r = loop.simulate(n, x0=h * state_space(params).B[:, 1])
+    out = {name: r["o"][:, i] for i, name in enumerate(loop.outputs)}
+    x1 = out["gap"] + h
+    return {"t": r["t"], "truck": x1, "carbody": x1 + out["carbody_disp_rel"], "u": r["u"][:, 0],
+            **out}  # fmt: skip
