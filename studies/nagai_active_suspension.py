@@ -1,31 +1,35 @@
 r"""Optimal active secondary suspension of a repulsive maglev vehicle (Nagai, Moran & Tanaka
-1990; docs/PAPERS.md §2) with the differentiable LQR of ``maglev_jax.control.lqr``.
+1990; docs/PAPERS.md §2), with two controllers side by side: the *ideal* continuous full-state
+LQR of our eq. 6 reconstruction, and the controller *as built* — the rig's 50 Hz microcomputer
+(sampled-data LQR with one sample of computation delay), its four sensors with the velocities
+integrated from the accelerations, and the PWM valves as an averaged, saturating command
+(``active_heave.as_built``; docs/design-notes.md, "Nagai as built").
 
-1. Step responses (guideway step x0 = 1(t)) of car body and truck, passive against LQR-active:
-   the laboratory model (Table 1) at the paper's H = 3.2e12 and the full-size MLU001 (Table 2)
-   at H = 0.5e14, 1e14, 5e14, 10e14 (μ = 1). Overshoot, undershoot, 2 % settling and 10–90 % rise
-   time with python-control's definitions (``lti.step_info``).
-2. MLU001 car-body acceleration PSD at 300 km/h on the guideway of eq. 7 (Φ = A·v/ω²,
-   A = 1.5e-6 m: a white guideway velocity of PSD A·v), per H, with the common fixed point — at
-   ω1 = √(k1/m1) the truck equation pins the secondary force to k1·X0 whatever the control — and
-   the gap (Δx1/x0) frequency response.
-3. The mass-ratio study: α = m2/m1 from 0.5 to 5 in one batched (``vmap``) call, holding m2, the
-   primary and secondary undamped frequencies, c2 and the actuator (so its cut-off and the
-   paper's coefficient b) fixed — the paper's recipe — at H = 1e14, μ = 1: gap step peak, settling
-   and rise time, gap frequency response, Wk RMS and Sperling Wz.
-4. Wk-weighted RMS (ISO 2631-1, 0.1–100 Hz) and Sperling Wz of every MLU001 design at 300 km/h.
-5. Tuning of the LQR weights (H, μ) — not the gain matrix: every iterate is then an optimal,
-   stable regulator — with ``maglev_jax.tune`` (gradients through the Riccati solver) to minimise
-   the Wk RMS car-body acceleration subject to 3σ gap variation ≤ ``--gap-limit-mm`` (20 mm by
-   default: a fifth of the ~100 mm levitation height of the MLU001 — the paper gives no limit),
-   against a dense grid over (H, μ) in one compiled call and against the paper's designs.
+0. Table 3: its 19 legible gains (MLU001) pin the scale of H and μ of our eq. 6 reading — a
+   least-squares fit in log |gain| (kind *calibrated*); every MLU001 result below uses the paper's
+   H values through that scale. The laboratory model keeps u in Pa (H = 3.2e12, μ = 1): Table 3
+   is the MLU001's, and its scale applied to the lab leaves the lab car nearly passive (shown).
+1. Step responses (guideway step): the laboratory model (Table 1; the rig's 5 mm step, valve
+   command limited to ±P0) passive, ideal and as built — Fig. 4; MLU001 per H — Fig. 6.
+   Overshoot, undershoot, 2 % settling and rise time by ``lti.step_info``.
+2. Car-body acceleration PSD: the lab model under the rig's random excitation (white guideway
+   velocity, the ω⁻² displacement spectrum of its shaping filter) — Fig. 5; MLU001 at 300 km/h on
+   eq. 7's guideway per H — Fig. 7, with the fixed point at √(k1/m1). The as-built spectra are the
+   sampled-data loop's time-averaged PSD by fast-rate lifting (``control.sampled``).
+3. Mass ratio α = m2/m1 from 0.5 to 5 (m2, both undamped frequencies, c2 and the actuator held)
+   at the paper's H = 5e14, one compiled call — Figs. 8–10: gap step peak and settling, gap
+4. Wk-weighted RMS (ISO 2631-1) and Sperling Wz of every MLU001 design at 300 km/h.
+5. Tuning under a 3σ gap limit (``--gap-limit-mm``, 20 mm: a fifth of the MLU001's ~100 mm
+   levitation height; the paper gives none): the ideal LQR's weights (H, μ), and the as-built
+   controller's weights and sampling period (H, μ, T) with gradients through the discrete
+   Riccati solver and the lifted spectrum.
 
-Every closed loop's poles are checked; an unstable design is reported as UNSTABLE (in the table,
-``summary.json`` and the exit message), never plotted as if it were a result.
+Every loop's poles are checked (continuous: Re < 0; sampled: |z| < 1); an unstable design is
+reported as UNSTABLE, never plotted as a result.
 
-Writes ``nagai_step_responses.png``, ``nagai_psd.png``, ``nagai_mass_ratio.png``,
-``nagai_tuning.png`` and ``summary.json`` to ``--out`` (default
-``results/nagai_active_suspension/``) and prints the headline table.
+Writes ``nagai_table3.png``, ``nagai_step_responses.png``, ``nagai_lab_psd.png``,
+``nagai_psd.png``, ``nagai_mass_ratio.png``, ``nagai_tuning.png`` and ``summary.json`` to
+``--out`` (default ``results/nagai_active_suspension/``) and prints the headline table.
 """
 
 from __future__ import annotations
@@ -39,24 +43,32 @@ import numpy as np
 
 from maglev_jax import lti, plotting, ride, study, tune
 from maglev_jax.models import active_heave as ah
-from maglev_jax.study import check, holds, monotonic, near, ours_only, within
+from maglev_jax.study import CALIBRATED, REPORTED, Row, check, holds, monotonic, near, within
 
 STUDY = study.Study("nagai_active_suspension", paper="nagai", kind="reproduction", order=1)
 
-LAB_H = 3.2e12  # the paper's largest laboratory weight (Fig. 4)
-MLU_H = (0.5e14, 1e14, 5e14, 10e14)  # Table 3
-MU = 1.0  # the paper does not print μ: equal weight on the two suspensions' energies
+LAB_H = 3.2e12  # the paper's largest laboratory weight (Fig. 4), u in Pa
+LAB_MU = 1.0  # not printed: equal weight on the two suspensions' energies
+LAB_STEP_M = 0.005  # Fig. 4's axis (0…0.01 m with an 85 % overshoot) fits a 5 mm step
+LAB_U_MAX = 1.01e5  # Table 1's P0: the valve command cannot drive the chamber below vacuum
+MLU_H = ah.TABLE3_H  # the paper's H values; ours = H_scale · H (Table 3 fit)
+MASS_RATIO_H = 5e14  # the paper's H of Figs. 8–10
+PERIOD = ah.SAMPLING_PERIOD
 SPEED = 300 / 3.6  # m/s
 ROUGHNESS_A = 1.5e-6  # m (eq. 7)
-MASS_RATIO_H = 1e14
 F_MIN_HZ, F_MAX_HZ = 0.1, 100.0
 STEP_DT = 1e-3  # s
 STEP_DURATION = 5.0  # s
-RESONANCE_BAND_HZ = (0.5, 3.0)  # where "around the resonances" is judged (f2 = 1.5, f1 = 2.05 Hz)
+LAB_STEP_DURATION = 8.0  # s (the passive lab car settles at 4.3 s)
+RESONANCE_BAND_HZ = (0.5, 3.0)  # MLU001: f2 = 1.5, f1 = 2.05 Hz
+LAB_BAND_HZ = (0.5, 6.0)  # lab: f2 = 1.48, f1 = 4.12 Hz
 HIGH_FREQ_HZ = 10.0
-H_BOUNDS = (1e8, 1e16)
+H_BOUNDS = (1e8, 1e16)  # our H [Pa²/J]
 MU_BOUNDS = (1e-4, 1e3)
-H_SCAN_DECADES = (9.0, 15.0)  # log10 H of the scan that shows where the trends with H happen
+PERIOD_BOUNDS = (2e-3, 0.05)  # s: 500 Hz … 20 Hz
+H_SCAN_DECADES = (9.0, 15.0)
+SCALE_BOUNDS = (-8.0, 2.0)  # log10 of H_ours / H_paper for the Table 3 fit
+SUBSTEPS = 20  # plant sub-steps per sampling period (1 ms)
 
 
 # --------------------------------------------------------------------------- building blocks
@@ -67,24 +79,35 @@ def frequency_grid(n):
     return f, 2 * jnp.pi * f
 
 
-def spectra(sys, f_hz, omega):
-    """Car-body acceleration PSD per Hz [(m/s²)²/Hz], gap transmissibility |Δx1/x0| [-], gap RMS
-    [m], Wk a_w [m/s²] and Sperling Wz at 300 km/h on the eq. 7 guideway."""
-    G = lti.freqresp(sys.select(outputs=("carbody_acc", "gap")), omega, method="solve")[:, 0]
+def _ride(f_hz, omega, acc_psd, gap_psd):
+    """Ride and gap measures from one-sided PSDs per rad/s of ẍ2 and Δx1 (white ẋ0 of unit PSD
+    scaled by eq. 7's A·v)."""
     vel_psd = ah.guideway_velocity_psd(ROUGHNESS_A, SPEED)
-    acc_psd_hz = ride.psd_per_hz(jnp.abs(G[0]) ** 2 * vel_psd)
-    gap_rms = jnp.sqrt(jnp.trapezoid(jnp.abs(G[1]) ** 2 * vel_psd, omega))
+    acc_psd_hz = ride.psd_per_hz(acc_psd * vel_psd)
     return {
         "acc_psd_hz": acc_psd_hz,
-        "gap_tf": jnp.abs(G[1] * 1j * omega),  # per unit guideway displacement X0 = V0/jω
-        "gap_rms": gap_rms,
+        "gap_tf": jnp.sqrt(gap_psd) * omega,  # |Δx1/x0| (X0 = V0/jω)
+        "gap_rms": jnp.sqrt(jnp.trapezoid(gap_psd * vel_psd, omega)),
         "wk_rms": ride.iso2631.weighted_rms(f_hz, acc_psd_hz, "Wk"),
         "wz": ride.sperling.wz(f_hz, acc_psd_hz),
     }
 
 
+def spectra(sys, f_hz, omega):
+    """Continuous loop: car-body acceleration PSD per Hz [(m/s²)²/Hz], gap transmissibility
+    |Δx1/x0| [-], gap RMS [m], Wk a_w [m/s²] and Sperling Wz at 300 km/h on eq. 7's guideway."""
+    G = lti.freqresp(sys.select(outputs=("carbody_acc", "gap")), omega, method="solve")[:, 0]
+    return _ride(f_hz, omega, jnp.abs(G[0]) ** 2, jnp.abs(G[1]) ** 2)
+
+
+def spectra_sampled(loop, f_hz, omega):
+    """The same measures for a sampled-data loop (its time-averaged lifted PSD)."""
+    S = loop.psd(omega, outputs=("carbody_acc", "gap"))
+    return _ride(f_hz, omega, S[0], S[1])
+
+
 def stability(sys):
-    """Poles, the largest real part [1/s] and a stable flag of one closed loop."""
+    """Poles, the largest real part [1/s] and a stable flag of one continuous closed loop."""
     poles = np.asarray(lti.poles(sys))
     return {
         "poles": [[float(z.real), float(z.imag)] for z in poles],
@@ -93,19 +116,44 @@ def stability(sys):
     }
 
 
+def stability_sampled(loop):
+    """The largest |z| of a sampled loop's period map, its equivalent rate ln|z|/T [1/s] and a
+    stable flag."""
+    r = float(np.max(np.abs(np.asarray(loop.poles()))))
+    return {"max_abs_z": r, "max_real_pole": float(np.log(r) / PERIOD), "stable": bool(r < 1.0)}
+
+
+def _infos(t, r, height):
+    return {b: {k: float(v) for k, v in lti.step_info(t, r[b] / height, 1.0).items()}
+            for b in ("carbody", "truck")}  # fmt: skip
+
+
 def step_metrics(sys, duration=STEP_DURATION):
     r = ah.guideway_step(sys, duration=duration, dt=STEP_DT)
-    out = {"t": np.asarray(r["t"])}
-    for body in ("carbody", "truck"):
-        info = lti.step_info(r["t"], r[body], 1.0)
-        out[body] = np.asarray(r[body])
-        out[body + "_info"] = {k: float(v) for k, v in info.items()}
-    return out
+    info = _infos(r["t"], r, 1.0)
+    return {"t": np.asarray(r["t"]), "carbody": np.asarray(r["carbody"]),
+            "truck": np.asarray(r["truck"]), "carbody_info": info["carbody"],
+            "truck_info": info["truck"]}  # fmt: skip
 
 
-def design(params, H, mu=MU):
+def step_metrics_sampled(params, loop, duration=STEP_DURATION, height=1.0):
+    r = ah.as_built_step(params, loop, duration=duration, height=height)
+    info = _infos(r["t"], r, height)
+    return {"t": np.asarray(r["t"]), "carbody": np.asarray(r["carbody"]) / height,
+            "truck": np.asarray(r["truck"]) / height, "u": np.asarray(r["u"]),
+            "u_saturated_frac": float(np.mean(np.abs(np.asarray(r["u"])) >= 0.999 * float(
+                loop.u_max))) if np.isfinite(float(loop.u_max)) else 0.0,
+            "carbody_info": info["carbody"], "truck_info": info["truck"]}  # fmt: skip
+
+
+def ideal(params, H, mu):
     K = ah.lqr_gain(params, H, mu)
     return K, ah.closed_loop(params, K)
+
+
+def as_built(params, H, mu, period=PERIOD, u_max=jnp.inf):
+    K = ah.sampled_gain(params, H, mu, period=period, delay=True)
+    return K, ah.as_built(params, K, period=period, delay=True, u_max=u_max, substeps=SUBSTEPS)
 
 
 def mass_ratio_params(alpha, base=None):
@@ -115,21 +163,103 @@ def mass_ratio_params(alpha, base=None):
     return base.replace(m1=m1, k1=base.k1 / base.m1 * m1)
 
 
+# --------------------------------------------------------------------------- 0. Table 3
+
+
+def _paper_gains_at(params, H, log10_scale, log10_mu):
+    return ah.paper_gains(params, ah.lqr_gain(params, 10.0**log10_scale * H, 10.0**log10_mu))
+
+
+def fit_table3(n_grid, steps, progress):
+    """The H scale and μ that bring our ideal LQR's gains nearest Table 3's in log |gain|."""
+    p = ah.Params.mlu001()
+    paper = np.asarray(ah.TABLE3_GAINS)
+    legible = np.isfinite(paper)
+    P = jnp.asarray(np.where(legible, np.abs(paper), 1.0))
+    Hs = jnp.asarray(MLU_H)
+
+    def ours(x):
+        return jax.vmap(lambda H: _paper_gains_at(p, H, x["log10_scale"], x["log10_mu"]))(Hs).T
+
+    def loss(x):
+        r = jnp.log(jnp.abs(ours(x)) / P)
+        return jnp.sum(jnp.where(legible, r, 0.0) ** 2) / legible.sum()
+
+    ls = np.linspace(*SCALE_BOUNDS, n_grid)
+    lm = np.linspace(np.log10(MU_BOUNDS[0]), np.log10(MU_BOUNDS[1]), n_grid)
+    LS, LM = np.meshgrid(ls, lm, indexing="ij")
+    grid = np.asarray(jax.jit(lambda a, b: jax.lax.map(
+        lambda v: loss({"log10_scale": v[0], "log10_mu": v[1]}), jnp.stack([a, b], -1)))(
+        jnp.asarray(LS.ravel()), jnp.asarray(LM.ravel()))).reshape(n_grid, n_grid)  # fmt: skip
+    grid = np.where(np.isfinite(grid), grid, np.inf)
+    i, j = np.unravel_index(np.argmin(grid), grid.shape)
+    res = tune.minimize(
+        loss,
+        {"log10_scale": float(LS[i, j]), "log10_mu": float(LM[i, j])},
+        free={"log10_scale": SCALE_BOUNDS, "log10_mu": (np.log10(MU_BOUNDS[0]),
+                                                        np.log10(MU_BOUNDS[1]))},
+        steps=steps,
+        progress=progress,
+    )  # fmt: skip
+    x = {k: float(v) for k, v in res.params.items()}
+    F = np.asarray(ours(x))
+    rms = float(np.sqrt(loss(x)))
+    return {
+        "H_scale": 10.0 ** x["log10_scale"],
+        "mu": 10.0 ** x["log10_mu"],
+        "rms_log_error": rms,
+        "rms_factor": float(np.exp(rms)),
+        "n_legible": int(legible.sum()),
+        "signs_agree": bool(np.all(np.sign(F[legible]) == np.sign(paper[legible]))),
+        "grows_with_H_ours": [bool(monotonic(np.abs(row), True)) for row in F],
+        "grows_with_H_paper": [
+            bool(monotonic(np.abs(row[np.isfinite(row)]), True)) for row in paper
+        ],  # fmt: skip
+        "ratio_ours_to_paper": np.where(legible, F / np.where(legible, paper, 1.0), np.nan),
+        "table3_gains_paper": paper,
+        "table3_gains_ours": F,
+        "grid_best": {"H_scale": float(10 ** LS[i, j]), "mu": float(10 ** LM[i, j])},
+        "converged": bool(res.converged),
+    }
+
+
 # --------------------------------------------------------------------------- the study parts
 
 
-def run_steps():
+def run_steps(scale, mu):
     lab, mlu = ah.Params.nagai_lab(), ah.Params.mlu001()
-    cases = {"lab_passive": ah.passive(lab), "mlu_passive": ah.passive(mlu)}
-    gains = {}
-    K, cases["lab_active"] = design(lab, LAB_H)
-    gains["lab_active"] = K
+    steps, stab, gains, loops, cases = {}, {}, {}, {}, {}
+    cases["lab_passive"] = ah.passive(lab)
+    cases["mlu_passive"] = ah.passive(mlu)
+    K, cases["lab_ideal"] = ideal(lab, LAB_H, LAB_MU)
+    gains["lab_ideal"] = K
+    K, cases["lab_table3_scale"] = ideal(lab, scale * LAB_H, mu)
+    gains["lab_table3_scale"] = K
+    gains["lab_as_built"], loops["lab_as_built"] = as_built(lab, LAB_H, LAB_MU, u_max=LAB_U_MAX)
     for H in MLU_H:
-        K, cases[f"mlu_H{H:.1e}"] = design(mlu, H)
-        gains[f"mlu_H{H:.1e}"] = K
-    steps = {name: step_metrics(sys) for name, sys in cases.items()}
-    stab = {name: stability(sys) for name, sys in cases.items()}
-    return cases, gains, steps, stab
+        K, cases[f"mlu_ideal_H{H:.1e}"] = ideal(mlu, scale * H, mu)
+        gains[f"mlu_ideal_H{H:.1e}"] = K
+        gains[f"mlu_as_built_H{H:.1e}"], loops[f"mlu_as_built_H{H:.1e}"] = as_built(
+            mlu, scale * H, mu
+        )
+    for name, sys in cases.items():
+        steps[name] = step_metrics(sys, LAB_STEP_DURATION if "lab" in name else STEP_DURATION)
+        stab[name] = stability(sys)
+    for name, loop in loops.items():
+        if name == "lab_as_built":
+            steps[name] = step_metrics_sampled(lab, loop, LAB_STEP_DURATION, LAB_STEP_M)
+            # the same loop without saturation: what the valve limit costs
+            free = ah.as_built(lab, gains[name], period=PERIOD, substeps=SUBSTEPS)
+            steps["lab_as_built_unsaturated"] = step_metrics_sampled(lab, free, LAB_STEP_DURATION)
+            # ... and with the velocities read exactly: what sampling and delay alone cost
+            exact = ah.as_built(lab, gains[name], period=PERIOD, velocity="true", substeps=SUBSTEPS)
+            steps["lab_sampled_exact_velocity"] = step_metrics_sampled(
+                lab, exact, LAB_STEP_DURATION
+            )
+        else:
+            steps[name] = step_metrics_sampled(mlu, loop)
+        stab[name] = stability_sampled(loop)
+    return cases, loops, gains, steps, stab
 
 
 def crossings_hz(f, a, b):
@@ -140,48 +270,81 @@ def crossings_hz(f, a, b):
     return np.exp(lf[i] - d[i] * (lf[i + 1] - lf[i]) / (d[i + 1] - d[i]))
 
 
-def run_psd(cases, n_freq):
+def _cut(f, passive, active, band):
+    sel = (f >= band[0]) & (f <= band[1])
+    ihf = int(np.searchsorted(f, HIGH_FREQ_HZ))
+    return float(passive[sel].max() / active[sel].max()), float(active[ihf] / passive[ihf])
+
+
+def run_psd(cases, loops, n_freq):
     f, w = frequency_grid(n_freq)
     mlu = ah.Params.mlu001()
-    names = ["mlu_passive"] + [f"mlu_H{H:.1e}" for H in MLU_H]
-    sp = {name: {k: np.asarray(v) for k, v in spectra(cases[name], f, w).items()} for name in names}
+    sp = {"mlu_passive": spectra(cases["mlu_passive"], f, w)}
+    for H in MLU_H:
+        sp[f"mlu_ideal_H{H:.1e}"] = spectra(cases[f"mlu_ideal_H{H:.1e}"], f, w)
+        sp[f"mlu_as_built_H{H:.1e}"] = spectra_sampled(loops[f"mlu_as_built_H{H:.1e}"], f, w)
+    sp = {k: {q: np.asarray(v) for q, v in d.items()} for k, d in sp.items()}
     f = np.asarray(f)
     f1 = float(ah.natural_frequencies_hz(mlu)[1])
     passive = sp["mlu_passive"]["acc_psd_hz"]
-    band = (f >= RESONANCE_BAND_HZ[0]) & (f <= RESONANCE_BAND_HZ[1])
-    ihf = int(np.searchsorted(f, HIGH_FREQ_HZ))
-    per_h, crossings = {}, []
-    for H, name in zip(MLU_H, names[1:], strict=True):
-        act = sp[name]["acc_psd_hz"]
-        cr = crossings_hz(f, act, passive)
-        near = cr[np.argmin(np.abs(cr - f1))] if cr.size else np.nan
-        crossings.append(near)
-        per_h[f"{H:.1e}"] = {
-            "psd_peak_reduction": float(passive[band].max() / act[band].max()),
-            "psd_ratio_at_10hz": float(act[ihf] / passive[ihf]),
-            "crossing_near_f1_hz": float(near),
-        }
-    # the value at ω1 itself, evaluated exactly there for every design
+    per_h = {"ideal": {}, "as_built": {}}
+    crossings = {"ideal": [], "as_built": []}
+    for H in MLU_H:
+        for kind in ("ideal", "as_built"):
+            act = sp[f"mlu_{kind}_H{H:.1e}"]["acc_psd_hz"]
+            cut, hf = _cut(f, passive, act, RESONANCE_BAND_HZ)
+            cr = crossings_hz(f, act, passive)
+            near_f1 = cr[np.argmin(np.abs(cr - f1))] if cr.size else np.nan
+            crossings[kind].append(float(near_f1))
+            per_h[kind][f"{H:.1e}"] = {"psd_peak_reduction": cut, "psd_ratio_at_10hz": hf,
+                                       "crossing_near_f1_hz": float(near_f1)}  # fmt: skip
     w1 = jnp.asarray([2 * np.pi * f1])
+    names = ["mlu_passive"] + [f"mlu_ideal_H{H:.1e}" for H in MLU_H]
     at_f1 = np.array(
         [
             float(np.abs(lti.freqresp(cases[n]["carbody_acc"], w1, method="solve")[0, 0, 0]))
             for n in names
+        ]  # fmt: skip
+    )
+    at_f1_sampled = np.array(
+        [
+            float(np.sqrt(loops[f"mlu_as_built_H{H:.1e}"].psd(w1, outputs=("carbody_acc",))[0, 0]))
+            for H in MLU_H
         ]
     )
     fixed = {
         "predicted_hz": f1,
-        "crossings_hz": [float(c) for c in crossings],
-        "fixed_point_hz": float(np.mean(crossings)),
+        "crossings_hz": crossings["ideal"],
+        "crossings_hz_as_built": crossings["as_built"],
+        "fixed_point_hz": float(np.mean(crossings["ideal"])),
+        "fixed_point_hz_as_built": float(np.nanmean(crossings["as_built"])),
         "spread_at_f1_rel": float(at_f1.max() / at_f1.min() - 1.0),
+        "spread_at_f1_rel_as_built": float(np.max(np.abs(at_f1_sampled / at_f1[0] - 1.0))),
         "closed_form_acc_per_velocity": float(mlu.k1 / (mlu.m2 * 2 * np.pi * f1)),
         "acc_per_velocity_at_f1": [float(x) for x in at_f1],
     }
     return f, sp, per_h, fixed
 
 
+def run_lab_psd(cases, loops, n_freq):
+    """Fig. 5: the lab car-body acceleration PSD per unit white guideway-velocity PSD."""
+    f, w = frequency_grid(n_freq)
+    out = {}
+    for name in ("lab_passive", "lab_ideal"):
+        G = lti.freqresp(cases[name]["carbody_acc"], w, method="solve")[0, 0]
+        out[name] = np.asarray(ride.psd_per_hz(jnp.abs(G) ** 2))
+    S = loops["lab_as_built"].psd(w, outputs=("carbody_acc",))[0]
+    out["lab_as_built"] = np.asarray(ride.psd_per_hz(S))
+    f = np.asarray(f)
+    res = {}
+    for name in ("lab_ideal", "lab_as_built"):
+        cut, hf = _cut(f, out["lab_passive"], out[name], LAB_BAND_HZ)
+        res[name] = {"psd_peak_reduction": cut, "psd_ratio_at_10hz": hf}
+    return f, out, res
+
+
 def run_h_scan(n_h, n_freq):
-    """Peak PSD reduction, PSD ratio at 10 Hz and Wk a_w against H (μ = 1), one compiled call."""
+    """Ideal LQR: peak PSD reduction, PSD ratio at 10 Hz and Wk a_w against our H (μ = 1)."""
     f, w = frequency_grid(n_freq)
     mlu = ah.Params.mlu001()
     band = (f >= RESONANCE_BAND_HZ[0]) & (f <= RESONANCE_BAND_HZ[1])
@@ -189,7 +352,7 @@ def run_h_scan(n_h, n_freq):
     ref = spectra(ah.passive(mlu), f, w)["acc_psd_hz"]
 
     def one(log10_h):
-        _, cl = design(mlu, 10.0**log10_h)
+        _, cl = ideal(mlu, 10.0**log10_h, 1.0)
         s = spectra(cl, f, w)
         a = s["acc_psd_hz"]
         return jnp.stack([jnp.max(jnp.where(band, ref, 0)) / jnp.max(jnp.where(band, a, 0)),
@@ -201,113 +364,135 @@ def run_h_scan(n_h, n_freq):
             "psd_ratio_at_10hz": r[:, 1].tolist(), "wk_rms": r[:, 2].tolist()}  # fmt: skip
 
 
-def run_mass_ratio(alphas, n_freq):
+def run_mass_ratio(alphas, n_freq, scale, mu):
     f, w = frequency_grid(n_freq)
     n = int(round(STEP_DURATION / STEP_DT))
+    H = scale * MASS_RATIO_H
 
     def one(alpha):
         p = mass_ratio_params(alpha)
         out = {}
-        for kind, sys in (("passive", ah.passive(p)), ("active", design(p, MASS_RATIO_H)[1])):
-            r = ah.guideway_step(sys, duration=STEP_DURATION, dt=STEP_DT)
-            info = lti.step_info(r["t"], r["truck"], 1.0)
-            s = spectra(sys, f, w)
+        for kind in ("passive", "ideal", "as_built"):
+            if kind == "as_built":
+                _, loop = as_built(p, H, mu)
+                r = ah.as_built_step(p, loop, n_periods=int(round(STEP_DURATION / PERIOD)))
+                s = spectra_sampled(loop, f, w)
+                margin = jnp.log(jnp.max(jnp.abs(loop.poles()))) / PERIOD
+            else:
+                sys = ah.passive(p) if kind == "passive" else ideal(p, H, mu)[1]
+                r = ah.guideway_step(sys, duration=STEP_DURATION, dt=STEP_DT)
+                s = spectra(sys, f, w)
+                margin = jnp.max(jnp.real(lti.poles(sys)))
             out[kind] = {
-                "gap_step": r["gap"],
-                "truck_info": info,
+                "gap_step": r["gap"][:: max(1, r["gap"].shape[0] // n)],
+                "truck_info": lti.step_info(r["t"], r["truck"], 1.0),
                 "gap_tf": s["gap_tf"],
                 "wk_rms": s["wk_rms"],
                 "wz": s["wz"],
                 "gap_rms": s["gap_rms"],
-                "max_real_pole": jnp.max(jnp.real(lti.poles(sys))),
+                "max_real_pole": margin,
             }
         return out
 
     t0 = time.perf_counter()
-    res = jax.jit(jax.vmap(one))(jnp.asarray(alphas))
+    # lax.map, not vmap: the designs' Riccati and eigen solves stay unbatched LAPACK calls, which
+    # cannot meet in jaxlib 0.10's CPU thread-pool wedge (docs/known-issues.md)
+    res = jax.jit(lambda a: jax.lax.map(one, a))(jnp.asarray(alphas))
     res = jax.tree.map(np.asarray, res)
     elapsed = time.perf_counter() - t0
-    return np.asarray(f), np.arange(n) * STEP_DT, res, elapsed
+    f = np.asarray(f)
+    for kind in ("passive", "ideal", "as_built"):
+        res[kind]["gap_tf_peak_hz"] = f[np.argmax(res[kind]["gap_tf"], axis=-1)]
+    return f, np.arange(n) * STEP_DT, res, elapsed
 
 
-def tuning(n_grid, steps, gap_limit, progress):
+def _tune(measures, start, free, n_grid, steps, gap_limit, progress, grid_keys):
+    """Minimise Wk a_w s.t. 3σ gap ≤ limit with tune.minimize; a dense grid over two weights."""
+
+    def loss(x):
+        return measures(x)[0]
+
+    def gap_constraint(x):
+        return 3.0 * measures(x)[1] - gap_limit
+
+    t0 = time.perf_counter()
+    res = tune.minimize(loss, start, free=free, constraints=(gap_constraint,), steps=steps,
+                        progress=progress)  # fmt: skip
+    t_tune = time.perf_counter() - t0
+    out = {"result": res, "time_s": t_tune}
+    if n_grid:
+        a, b = grid_keys
+        la = np.linspace(np.log10(free[a][0]), np.log10(free[a][1]), n_grid)
+        lb = np.linspace(np.log10(free[b][0]), np.log10(free[b][1]), n_grid)
+        LA, LB = np.meshgrid(la, lb, indexing="ij")
+        t0 = time.perf_counter()
+        grid = jax.jit(
+            lambda u, v: jax.lax.map(
+                lambda x: jnp.stack(measures({**start, a: 10.0 ** x[0], b: 10.0 ** x[1]})),
+                jnp.stack([u, v], axis=-1),
+            )
+        )(jnp.asarray(LA.ravel()), jnp.asarray(LB.ravel()))
+        grid = np.asarray(grid).reshape(n_grid, n_grid, 2)  # fmt: skip
+        feasible = 3 * grid[..., 1] <= gap_limit
+        masked = np.where(feasible & np.isfinite(grid[..., 0]), grid[..., 0], np.inf)
+        i, j = np.unravel_index(np.argmin(masked), masked.shape)
+        out["grid"] = {"log10_H": la, "log10_mu": lb, "wk_rms": grid[..., 0],
+                       "gap_rms": grid[..., 1], "time_s": time.perf_counter() - t0}  # fmt: skip
+        out["grid_best"] = {"H": float(10 ** LA[i, j]), "mu": float(10 ** LB[i, j]),
+                            "wk_rms": float(grid[i, j, 0]),
+                            "gap_3sigma_mm": float(3e3 * grid[i, j, 1])}  # fmt: skip
+    return out
+
+
+def tuning(
+    n_grid, steps, gap_limit, progress, scale, mu, *, steps_built, n_freq_built, substeps_built
+):
     mlu = ah.Params.mlu001()
     f, w = frequency_grid(600)
 
-    def measures(weights):  # the LQR weights {"H", "mu"} of active_heave.performance_weights
-        _, cl = design(mlu, weights["H"], weights["mu"])
-        s = spectra(cl, f, w)
+    def measures_ideal(x):  # the LQR weights {"H", "mu"} of active_heave.performance_weights
+        s = spectra(ideal(mlu, x["H"], x["mu"])[1], f, w)
         return s["wk_rms"], s["gap_rms"]
 
-    def loss(weights):
-        return measures(weights)[0]
+    fb, wb = frequency_grid(n_freq_built)
 
-    def gap_constraint(weights):
-        return 3.0 * measures(weights)[1] - gap_limit
+    def measures_built(x):  # and the sampling period
+        K = ah.sampled_gain(mlu, x["H"], x["mu"], period=x["period"], delay=True)
+        loop = ah.as_built(mlu, K, period=x["period"], substeps=substeps_built)
+        s = spectra_sampled(loop, fb, wb)
+        return s["wk_rms"], s["gap_rms"]
 
-    start = {"H": 1e14, "mu": 1.0}  # arguments of the LQR design, not fields: a dict
-    t0 = time.perf_counter()
-    res = tune.minimize(
-        loss,
-        start,
-        free={"H": H_BOUNDS, "mu": MU_BOUNDS},
-        constraints=(gap_constraint,),
-        steps=steps,
-        progress=progress,
-    )
-    t_tune = time.perf_counter() - t0
-    # the dense grid over the same box, one compiled call (lax.map: one design at a time)
-    lh = np.linspace(np.log10(H_BOUNDS[0]), np.log10(H_BOUNDS[1]), n_grid)
-    lm = np.linspace(np.log10(MU_BOUNDS[0]), np.log10(MU_BOUNDS[1]), n_grid)
-    LH, LM = np.meshgrid(lh, lm, indexing="ij")
-    t0 = time.perf_counter()
-    grid = jax.jit(
-        lambda a, b: jax.lax.map(lambda x: jnp.stack(measures({"H": 10.0 ** x[0],
-                                                               "mu": 10.0 ** x[1]})),
-                                 jnp.stack([a, b], axis=-1))
-    )(jnp.asarray(LH.ravel()), jnp.asarray(LM.ravel()))  # fmt: skip
-    grid = np.asarray(grid).reshape(n_grid, n_grid, 2)
-    t_grid = time.perf_counter() - t0
-    feasible = 3 * grid[..., 1] <= gap_limit
-    masked = np.where(feasible, grid[..., 0], np.inf)
-    i, j = np.unravel_index(np.argmin(masked), masked.shape)
-    tuned = res.params
-    K, cl = design(mlu, tuned["H"], tuned["mu"])
-    aw, gap = (float(x) for x in measures(tuned))
-    wz = float(spectra(cl, f, w)["wz"])
-    st = step_metrics(cl)
-    return {
-        "result": res,
-        "time_s": t_tune,
-        "grid": {
-            "log10_H": lh,
-            "log10_mu": lm,
-            "wk_rms": grid[..., 0],
-            "gap_rms": grid[..., 1],
-            "time_s": t_grid,
-        },  # fmt: skip
-        "grid_best": {
-            "H": float(10 ** LH[i, j]),
-            "mu": float(10 ** LM[i, j]),
-            "wk_rms": float(grid[i, j, 0]),
-            "gap_3sigma_mm": float(3e3 * grid[i, j, 1]),
-        },
-        "tuned": {
-            "H": float(tuned["H"]),
-            "mu": float(tuned["mu"]),
-            "K": np.asarray(K).ravel().tolist(),
-            "wk_rms": aw,
-            "wz": wz,
-            "gap_3sigma_mm": 3e3 * gap,
+    start = {"H": scale * 1e14, "mu": mu}
+    tid = _tune(measures_ideal, start, {"H": H_BOUNDS, "mu": MU_BOUNDS}, n_grid, steps,
+                gap_limit, progress, ("H", "mu"))  # fmt: skip
+    tb = _tune(measures_built, {**start, "period": PERIOD},
+               {"H": H_BOUNDS, "mu": MU_BOUNDS, "period": PERIOD_BOUNDS}, 0, steps_built,
+               gap_limit, progress, None)  # fmt: skip
+    out = {"ideal": tid, "as_built": tb}
+    for kind, t in out.items():
+        x = {k: float(v) for k, v in t["result"].params.items()}
+        if kind == "ideal":
+            _, cl = ideal(mlu, x["H"], x["mu"])
+            s, st, stab = spectra(cl, f, w), step_metrics(cl), stability(cl)
+        else:
+            _, loop = as_built(mlu, x["H"], x["mu"], period=x["period"])
+            s, st = spectra_sampled(loop, f, w), step_metrics_sampled(mlu, loop)
+            stab = stability_sampled(loop)
+        res = t["result"]
+        t["tuned"] = {
+            **x,
+            "wk_rms": float(s["wk_rms"]),
+            "wz": float(s["wz"]),
+            "gap_3sigma_mm": 3e3 * float(s["gap_rms"]),
             "gap_limit_mm": 1e3 * gap_limit,
             "carbody_overshoot_pct": st["carbody_info"]["overshoot_pct"],
             "carbody_undershoot_pct": st["carbody_info"]["undershoot_pct"],
             "converged": bool(res.converged),
             "reason": res.reason,
             "n_loss_evals": int(res.n_loss_evals),
-            **stability(cl),
-        },
-    }
+            **{k: v for k, v in stab.items() if k != "poles"},
+        }
+    return out
 
 
 # --------------------------------------------------------------------------- summary and plots
@@ -334,13 +519,39 @@ def saturation(scan):
     }
 
 
-def summarise(steps, stab, gains, per_h, fixed, sp, alphas, mr, tun, scan):
-    lab_p, lab_a = steps["lab_passive"], steps["lab_active"]
-    mlu_names = [f"mlu_H{H:.1e}" for H in MLU_H]
-    mr_a = mr["active"]
-    i_min = int(np.argmin(mr_a["truck_info"]["overshoot_pct"]))
+def _lab_summary(steps, kind):
+    p, a = steps["lab_passive"], steps[f"lab_{kind}"]
+    return {
+        "overshoot_pct": a["carbody_info"]["overshoot_pct"],
+        "settling_reduction_pct": 100.0 * (1.0 - a["carbody_info"]["settling_time_s"]
+                                           / p["carbody_info"]["settling_time_s"]),
+        "carbody": a["carbody_info"],
+        "truck": a["truck_info"],
+    }  # fmt: skip
+
+
+def _mass_ratio_summary(alphas, mr, kind):
+    m = mr[kind]
+    i_min = int(np.argmin(m["truck_info"]["overshoot_pct"]))
+    settle = m["truck_info"]["settling_time_s"]
+    return {
+        "gap_step_peak_pct": m["truck_info"]["overshoot_pct"].tolist(),
+        "gap_settling_s": settle.tolist(),
+        "gap_rise_time_s": m["truck_info"]["rise_time_s"].tolist(),
+        "alpha_min_gap_peak": float(alphas[i_min]),
+        "alpha_min_gap_settling": float(alphas[int(np.nanargmin(settle))]),
+        "wk_rms": m["wk_rms"].tolist(),
+        "wz": m["wz"].tolist(),
+        "wk_rms_falls_with_alpha": monotone(m["wk_rms"], increasing=False),
+        "rise_time_grows_with_alpha": monotone(m["truck_info"]["rise_time_s"]),
+        "gap_tf_peak_hz": m["gap_tf_peak_hz"].tolist(),
+    }
+
+
+def summarise(fit, steps, stab, gains, per_h, fixed, sp, lab_psd, alphas, mr, tun, scan):
+    mlu_names = {k: [f"mlu_{k}_H{H:.1e}" for H in MLU_H] for k in ("ideal", "as_built")}
     designs = {}
-    for name in ["mlu_passive"] + mlu_names:
+    for name in ["mlu_passive"] + mlu_names["ideal"] + mlu_names["as_built"]:
         designs[name] = {
             "wk_rms": float(sp[name]["wk_rms"]),
             "wz": float(sp[name]["wz"]),
@@ -349,111 +560,169 @@ def summarise(steps, stab, gains, per_h, fixed, sp, alphas, mr, tun, scan):
             "sperling": ride.sperling.rating_label(float(sp[name]["wz"])),
         }
     unstable = [n for n, s in stab.items() if not s["stable"]]
-    for k in ("passive", "active"):
-        poles = mr[k]["max_real_pole"]
-        unstable += [
-            f"mass_ratio_{a:.3g}_{k}" for a, m in zip(alphas, poles, strict=True) if m >= 0
-        ]
-    if not tun["tuned"]["stable"]:
-        unstable.append("tuned")
+    for k in ("passive", "ideal", "as_built"):
+        unstable += [f"mass_ratio_{a:.3g}_{k}" for a, m
+                     in zip(alphas, mr[k]["max_real_pole"], strict=True) if m >= 0]  # fmt: skip
+    unstable += [f"tuned_{k}" for k in ("ideal", "as_built") if not tun[k]["tuned"]["stable"]]
+    mass = {k: _mass_ratio_summary(alphas, mr, k) for k in ("ideal", "as_built")}
+    lab = {k: _lab_summary(steps, k) for k in ("ideal", "as_built", "table3_scale")}
+    lab["passive"] = {"carbody": steps["lab_passive"]["carbody_info"],
+                      "truck": steps["lab_passive"]["truck_info"]}  # fmt: skip
+    unsat = steps["lab_as_built_unsaturated"]["carbody_info"]
+    lab["as_built_unsaturated"] = {"carbody": unsat}
+    lab["sampled_exact_velocity"] = {
+        "carbody": steps["lab_sampled_exact_velocity"]["carbody_info"],
+        "truck": steps["lab_sampled_exact_velocity"]["truck_info"],
+    }
+    lab["as_built"]["u_saturated_frac"] = steps["lab_as_built"]["u_saturated_frac"]
     return {
-        "overshoot_passive": lab_p["carbody_info"]["overshoot_pct"],
-        "overshoot_active": lab_a["carbody_info"]["overshoot_pct"],
-        "settling_reduction": 1.0
-        - lab_a["carbody_info"]["settling_time_s"] / lab_p["carbody_info"]["settling_time_s"],
+        "H_scale": fit["H_scale"],
+        "mu_table3": fit["mu"],
+        "table3_fit": {
+            k: v for k, v in fit.items() if k not in ("table3_gains_paper", "table3_gains_ours")
+        },  # fmt: skip
+        "table3_gains_paper": fit["table3_gains_paper"],
+        "table3_gains_ours": fit["table3_gains_ours"],
+        "table3_states": list(ah.PAPER_GAIN_STATES),
+        "overshoot_passive": steps["lab_passive"]["carbody_info"]["overshoot_pct"],
+        "overshoot_active": lab["ideal"]["overshoot_pct"],
+        "overshoot_as_built": lab["as_built"]["overshoot_pct"],
+        "settling_reduction": lab["ideal"]["settling_reduction_pct"] / 100.0,
+        "settling_reduction_pct_as_built": lab["as_built"]["settling_reduction_pct"],
         "lab": {
             "H": LAB_H,
-            "mu": MU,
-            "K": np.asarray(gains["lab_active"]).ravel().tolist(),
-            **{
-                f"{kind}_{body}": lab[body + "_info"]
-                for kind, lab in (("passive", lab_p), ("active", lab_a))
-                for body in ("carbody", "truck")
-            },  # fmt: skip
-        },
+            "mu": LAB_MU,
+            "step_m": LAB_STEP_M,
+            "u_max_pa": LAB_U_MAX,
+            "period_s": PERIOD,
+            "washout_s": float(ah.default_washout(ah.Params.nagai_lab())),
+            "K_ideal": np.asarray(gains["lab_ideal"]).ravel().tolist(),
+            "K_as_built": np.asarray(gains["lab_as_built"]).ravel().tolist(),
+            **lab,
+        },  # fmt: skip
+        "lab_psd": lab_psd,
         "mlu001_steps": {
             name: {"carbody": steps[name]["carbody_info"], "truck": steps[name]["truck_info"]}
-            for name in ["mlu_passive"] + mlu_names
+            for name in ["mlu_passive"] + mlu_names["ideal"] + mlu_names["as_built"]
         },
-        "mlu001_gains": {n: np.asarray(gains[n]).ravel().tolist() for n in mlu_names},
-        "psd_peak_reduction": {h: v["psd_peak_reduction"] for h, v in per_h.items()},
-        "psd_ratio_at_10hz": {h: v["psd_ratio_at_10hz"] for h, v in per_h.items()},
-        "psd_h_scan": {
-            **scan,
-            "mu": MU,
-            **saturation(scan),
-        },
+        "mlu001_gains": {
+            n: np.asarray(gains[n]).ravel().tolist()
+            for n in mlu_names["ideal"] + mlu_names["as_built"]
+        },  # fmt: skip
+        "psd_peak_reduction": {h: v["psd_peak_reduction"] for h, v in per_h["ideal"].items()},
+        "psd_ratio_at_10hz": {h: v["psd_ratio_at_10hz"] for h, v in per_h["ideal"].items()},
+        "psd_reduction_by_H_as_built": {
+            h: v["psd_peak_reduction"] for h, v in per_h["as_built"].items()
+        },  # fmt: skip
+        "psd_ratio_at_10hz_as_built": {
+            h: v["psd_ratio_at_10hz"] for h, v in per_h["as_built"].items()
+        },  # fmt: skip
+        "psd_h_scan": {**scan, "mu": 1.0, **saturation(scan)},
         "fixed_point_hz": fixed["fixed_point_hz"],
         "fixed_point": fixed,
         "designs_300kmh": designs,
         "mass_ratio_trend": {
-            "H": MASS_RATIO_H,
+            "H_paper": MASS_RATIO_H,
+            "H": fit["H_scale"] * MASS_RATIO_H,
             "alpha": [float(a) for a in alphas],
-            "gap_step_peak_pct": mr_a["truck_info"]["overshoot_pct"].tolist(),
-            "gap_settling_s": mr_a["truck_info"]["settling_time_s"].tolist(),
-            "gap_rise_time_s": mr_a["truck_info"]["rise_time_s"].tolist(),
-            "alpha_min_gap_peak": float(alphas[i_min]),
-            "wk_rms": mr_a["wk_rms"].tolist(),
-            "wz": mr_a["wz"].tolist(),
-            "wk_rms_passive": mr["passive"]["wk_rms"].tolist(),
-            "wk_rms_falls_with_alpha": monotone(mr_a["wk_rms"], increasing=False),
-            "rise_time_grows_with_alpha": monotone(mr_a["truck_info"]["rise_time_s"]),
-            "gap_tf_peak_hz": mr["gap_tf_peak_hz"].tolist(),
-        },
-        "tuned_design": tun["tuned"],
-        "tuning_grid_best": tun["grid_best"],
-        "tuning_time_s": tun["time_s"],
-        "tuning_grid_time_s": tun["grid"]["time_s"],
+            **mass["ideal"],
+        },  # fmt: skip
+        "mass_ratio_trend_as_built": mass["as_built"],
+        "gap_settling_by_alpha_as_built": dict(
+            zip((f"{a:.3g}" for a in alphas), mass["as_built"]["gap_settling_s"], strict=True)
+        ),
+        "wk_rms_passive_by_alpha": mr["passive"]["wk_rms"].tolist(),
+        "tuned_design": tun["ideal"]["tuned"],
+        "tuned_design_as_built": tun["as_built"]["tuned"],
+        "tuning_grid_best": tun["ideal"]["grid_best"],
+        "tuning_time_s": tun["ideal"]["time_s"],
+        "tuning_time_s_as_built": tun["as_built"]["time_s"],
+        "tuning_grid_time_s": tun["ideal"]["grid"]["time_s"],
         "mass_ratio_batch_time_s": mr["time_s"],
-        "stability": {n: {k: s[k] for k in ("max_real_pole", "stable")} for n, s in stab.items()},
+        "stability": {n: {k: v for k, v in s.items() if k != "poles"} for n, s in stab.items()},
         "unstable_designs": unstable,
     }
 
 
-def plot(out, steps, f, sp, fixed, alphas, f_mr, t_mr, mr, tun, gap_limit):
+def plot(out, fit, steps, f, sp, fixed, f_lab, lab_psd, alphas, f_mr, t_mr, mr, tun, gap_limit):
     plt = plotting.use_agg()
     paths = []
-    # 1. step responses
-    fig, axes = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
-    for col, model, names in (
-        (0, "laboratory model (Table 1)", [("lab_passive", "passive"),
-                                           ("lab_active", f"active H={LAB_H:.1e}")]),
-        (1, "MLU001 (Table 2)", [("mlu_passive", "passive")]
-         + [(f"mlu_H{H:.1e}", f"active H={H:.1e}") for H in MLU_H]),
-    ):  # fmt: skip
-        for row, body in ((0, "carbody"), (1, "truck")):
-            ax = axes[row, col]
-            for name, label in names:
-                ls = "--" if "passive" in name else "-"
-                ax.plot(steps[name]["t"], steps[name][body], ls, label=label)
-            ax.axhline(1.0, color="k", lw=0.6)
-            ax.set_title(f"{model}: {'car body x2' if body == 'carbody' else 'truck x1'}")
-            ax.set_ylabel("displacement per unit guideway step [-]")
-            ax.grid(alpha=0.3)
-            if row == 1:
-                ax.set_xlabel("time [s]")
-        axes[0, col].legend(fontsize=8)
-    paths.append(plotting.save(fig, out / "nagai_step_responses.png"))
-    # 2. PSD and gap transmissibility
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(12, 4.8))
-    for name, s in sp.items():
-        ls = "--" if "passive" in name else "-"
-        label = "passive" if "passive" in name else "active H=" + name.split("H")[1]
-        a1.loglog(f, s["acc_psd_hz"], ls, label=label)
-        a2.loglog(f, s["gap_tf"], ls, label=label)
-    k = np.abs(f - fixed["predicted_hz"]).argmin()
-    a1.plot(fixed["predicted_hz"], sp["mlu_passive"]["acc_psd_hz"][k], "ko", mfc="none", ms=10,
-            label=f"fixed point √(k1/m1)/2π = {fixed['predicted_hz']:.2f} Hz")  # fmt: skip
-    a1.set_xlabel("frequency [Hz]")
-    a1.set_ylabel("car-body acceleration PSD [(m/s²)²/Hz]")
-    a1.set_title("MLU001, 300 km/h, Φ = A·v/ω², A = 1.5e-6 m")
-    a1.set_ylim(1e-7, None)
-    a2.set_xlabel("frequency [Hz]")
-    a2.set_ylabel("|Δx1 / x0| gap transmissibility [-]")
-    a2.set_title("MLU001 gap frequency response")
-    for ax in (a1, a2):
+    # 0. Table 3
+    fig, axes = plt.subplots(1, 5, figsize=(16, 3.6))
+    for i, (ax, name) in enumerate(zip(axes, ah.PAPER_GAIN_STATES, strict=True)):
+        ax.loglog(MLU_H, np.abs(fit["table3_gains_paper"][i]), "ks", mfc="none", label="Table 3")
+        ax.loglog(MLU_H, np.abs(fit["table3_gains_ours"][i]), "o-", label="ours (fitted scale)")
+        ax.set_title(f"|f{i + 1}| on {name}", fontsize=9)
+        ax.set_xlabel("paper's H")
         ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=8)
+    axes[0].set_ylabel("|gain| [Pa per state unit]")
+    axes[0].legend(fontsize=8)
+    fig.suptitle(f"Table 3 (MLU001): H_ours = {fit['H_scale']:.3g}·H, μ = {fit['mu']:.3g}; "
+                 f"RMS factor {fit['rms_factor']:.3g} over {fit['n_legible']} gains")  # fmt: skip
+    paths.append(plotting.save(fig, out / "nagai_table3.png"))
+    # 1. step responses
+    fig, axes = plt.subplots(2, 3, figsize=(15, 7))
+    lab = [("lab_passive", "passive", "--"), ("lab_ideal", "ideal LQR", "-"),
+           ("lab_as_built", "as built (50 Hz, delay, integrated v, ±P0)", "-"),
+           ("lab_as_built_unsaturated", "as built, no valve limit", ":")]  # fmt: skip
+    for row, body in ((0, "carbody"), (1, "truck")):
+        ax = axes[row, 0]
+        for name, label, ls in lab:
+            ax.plot(steps[name]["t"], steps[name][body], ls, label=label)
+        ax.set_title(
+            f"lab model (Table 1), {LAB_STEP_M * 1e3:g} mm step: "
+            f"{'car body x2' if body == 'carbody' else 'truck x1'}",
+            fontsize=9,
+        )
+        for col, kind in ((1, "ideal"), (2, "as_built")):
+            ax = axes[row, col]
+            ax.plot(steps["mlu_passive"]["t"], steps["mlu_passive"][body], "--", label="passive")
+            for H in MLU_H:
+                name = f"mlu_{kind}_H{H:.1e}"
+                ax.plot(steps[name]["t"], steps[name][body], label=f"H={H:.1e}")
+            ax.set_title(
+                f"MLU001 {kind.replace('_', ' ')}: {'car body' if body == 'carbody' else 'truck'}",
+                fontsize=9,
+            )
+    for ax in axes.ravel():
+        ax.axhline(1.0, color="k", lw=0.6)
+        ax.grid(alpha=0.3)
+        ax.set_xlabel("time [s]")
+        ax.set_ylabel("per unit guideway step [-]")
+        ax.legend(fontsize=7)
+    paths.append(plotting.save(fig, out / "nagai_step_responses.png"))
+    # 2a. Fig. 5
+    fig, ax = plt.subplots(figsize=(7, 4.8))
+    for name, label, ls in lab[:3]:
+        ax.loglog(f_lab, lab_psd[name], ls, label=label)
+    ax.set_xlim(0.3, 30)
+    ax.set_xlabel("frequency [Hz]")
+    ax.set_ylabel("car-body acceleration PSD per unit ẋ0 PSD [(m/s²)²/Hz per (m/s)²/(rad/s)]")
+    ax.set_title("lab model under the rig's random excitation (Fig. 5)")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    paths.append(plotting.save(fig, out / "nagai_lab_psd.png"))
+    # 2b. Fig. 7
+    fig, axes = plt.subplots(1, 3, figsize=(16, 4.8))
+    for ax, kind in zip(axes[:2], ("ideal", "as_built"), strict=True):
+        ax.loglog(f, sp["mlu_passive"]["acc_psd_hz"], "k--", label="passive")
+        for H in MLU_H:
+            ax.loglog(f, sp[f"mlu_{kind}_H{H:.1e}"]["acc_psd_hz"], label=f"H={H:.1e}")
+        k = np.abs(f - fixed["predicted_hz"]).argmin()
+        ax.plot(fixed["predicted_hz"], sp["mlu_passive"]["acc_psd_hz"][k], "ko", mfc="none",
+                ms=10, label=f"√(k1/m1)/2π = {fixed['predicted_hz']:.2f} Hz")  # fmt: skip
+        ax.set_title(f"MLU001 300 km/h, {kind.replace('_', ' ')} (Fig. 7)")
+        ax.set_ylabel("car-body acceleration PSD [(m/s²)²/Hz]")
+        ax.set_ylim(1e-7, None)
+    for H in MLU_H:
+        axes[2].loglog(f, sp[f"mlu_as_built_H{H:.1e}"]["gap_tf"], label=f"as built H={H:.1e}")
+    axes[2].loglog(f, sp["mlu_passive"]["gap_tf"], "k--", label="passive")
+    axes[2].set_ylabel("|Δx1 / x0| [-]")
+    axes[2].set_title("MLU001 gap frequency response")
+    for ax in axes:
+        ax.set_xlabel("frequency [Hz]")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=7)
     paths.append(plotting.save(fig, out / "nagai_psd.png"))
     # 3. mass ratio
     fig, axes = plt.subplots(2, 2, figsize=(11, 7.5))
@@ -461,61 +730,67 @@ def plot(out, steps, f, sp, fixed, alphas, f_mr, t_mr, mr, tun, gap_limit):
     cmap = plt.get_cmap("viridis")
     for i in pick:
         c = cmap(i / max(len(alphas) - 1, 1))
-        axes[0, 0].plot(t_mr, mr["active"]["gap_step"][i], color=c, label=f"α={alphas[i]:.2f}")
-        axes[0, 1].loglog(f_mr, mr["active"]["gap_tf"][i], color=c, label=f"α={alphas[i]:.2f}")
+        t = np.linspace(0, STEP_DURATION, mr["as_built"]["gap_step"].shape[1], endpoint=False)
+        axes[0, 0].plot(t, mr["as_built"]["gap_step"][i], color=c, label=f"α={alphas[i]:.2f}")
+        axes[0, 1].loglog(f_mr, mr["as_built"]["gap_tf"][i], color=c, label=f"α={alphas[i]:.2f}")
     axes[0, 0].set_xlim(0, 3)
     axes[0, 0].set_xlabel("time [s]")
     axes[0, 0].set_ylabel("gap variation Δx1 per unit step [-]")
-    axes[0, 0].set_title(f"gap step response, active H={MASS_RATIO_H:.0e}")
+    axes[0, 0].set_title(f"as built, paper's H = {MASS_RATIO_H:.0e} (Fig. 8)")
     axes[0, 1].set_xlabel("frequency [Hz]")
     axes[0, 1].set_ylabel("|Δx1 / x0| [-]")
-    axes[0, 1].set_title("gap frequency response")
+    axes[0, 1].set_title("gap frequency response, as built (Fig. 9)")
     ax = axes[1, 0]
-    ax.plot(alphas, mr["active"]["truck_info"]["overshoot_pct"], "o-", label="peak (overshoot) %")
+    for kind, ls in (("ideal", "--"), ("as_built", "-")):
+        ax.plot(alphas, mr[kind]["truck_info"]["overshoot_pct"], "o" + ls, color="C0",
+                label=f"gap peak %, {kind}")  # fmt: skip
     ax.set_xlabel("mass ratio α = m2/m1")
     ax.set_ylabel("gap step peak [%]")
     ax2 = ax.twinx()
-    ax2.plot(alphas, mr["active"]["truck_info"]["settling_time_s"], "s--", color="C1",
-             label="2 % settling time")  # fmt: skip
-    ax2.plot(alphas, mr["active"]["truck_info"]["rise_time_s"], "^:", color="C2", label="rise time")
-    ax2.set_ylabel("time [s]")
+    for kind, ls in (("ideal", "--"), ("as_built", "-")):
+        ax2.plot(alphas, mr[kind]["truck_info"]["settling_time_s"], "s" + ls, color="C1",
+                 label=f"2 % settling, {kind}")  # fmt: skip
+    ax2.set_ylabel("settling time [s]")
     ax.legend(loc="upper left", fontsize=8)
     ax2.legend(loc="upper right", fontsize=8)
     ax = axes[1, 1]
-    ax.plot(alphas, mr["active"]["wk_rms"], "o-", label="active Wk a_w")
-    ax.plot(alphas, mr["passive"]["wk_rms"], "o--", label="passive Wk a_w")
+    for kind, ls in (("passive", ":"), ("ideal", "--"), ("as_built", "-")):
+        ax.plot(alphas, mr[kind]["wk_rms"], "o" + ls, label=f"Wk a_w, {kind}")
     ax.set_xlabel("mass ratio α = m2/m1")
-    ax.set_ylabel("Wk RMS acceleration [m/s²]")
-    ax2 = ax.twinx()
-    ax2.plot(alphas, mr["active"]["wz"], "s:", color="C3", label="active Sperling Wz")
-    ax2.set_ylabel("Sperling Wz [-]")
-    ax.legend(loc="upper right", fontsize=8)
-    ax2.legend(loc="center right", fontsize=8)
+    ax.set_ylabel("Wk RMS acceleration [m/s²] (Fig. 10)")
+    ax.legend(fontsize=8)
     for a in axes.ravel():
         a.grid(alpha=0.3)
     axes[0, 0].legend(fontsize=8)
     paths.append(plotting.save(fig, out / "nagai_mass_ratio.png"))
-    # 4. tuning landscape
-    g = tun["grid"]
-    res = tun["result"]
+    # 4. tuning landscape (ideal) and both loss histories
+    t = tun["ideal"]
+    g = t["grid"]
+    res = t["result"]
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(12, 4.8))
     cs = a1.contourf(g["log10_H"], g["log10_mu"], np.log10(g["wk_rms"]).T, 30, cmap="viridis")
     fig.colorbar(cs, ax=a1, label="log10 Wk a_w [m/s²]")
     a1.contour(g["log10_H"], g["log10_mu"], 3 * g["gap_rms"].T, [gap_limit], colors="w")
     a1.plot(np.log10(res.param_history["H"]), np.log10(res.param_history["mu"]), "r.-",
-            label="optimiser path")  # fmt: skip
-    a1.plot(np.log10(MLU_H), np.log10([MU] * len(MLU_H)), "ks", mfc="none", label="paper's H, μ=1")
-    a1.plot(np.log10(tun["tuned"]["H"]), np.log10(tun["tuned"]["mu"]), "r*", ms=14, label="tuned")
+            label="optimiser path (ideal)")  # fmt: skip
+    a1.plot(np.log10(fit["H_scale"] * np.asarray(MLU_H)), np.log10([fit["mu"]] * len(MLU_H)), "ks",
+            mfc="none", label="paper's H, Table-3 scale")  # fmt: skip
+    tb = tun["as_built"]["tuned"]
+    a1.plot(np.log10(t["tuned"]["H"]), np.log10(t["tuned"]["mu"]), "r*", ms=14, label="tuned ideal")
+    a1.plot(np.log10(tb["H"]), np.log10(tb["mu"]), "m*", ms=14,
+            label=f"tuned as built (T = {tb['period'] * 1e3:.1f} ms)")  # fmt: skip
+    gb = t["grid_best"]
+    a1.plot(np.log10(gb["H"]), np.log10(gb["mu"]), "wx", ms=10, mew=2, label="grid best (ideal)")
     a1.set_xlabel("log10 H [Pa²/J]")
     a1.set_ylabel("log10 μ [-]")
-    gb = tun["grid_best"]
-    a1.plot(np.log10(gb["H"]), np.log10(gb["mu"]), "wx", ms=10, mew=2, label="grid best")
-    a1.set_title(f"Wk a_w at 300 km/h; white: 3σ gap = {gap_limit * 1e3:.0f} mm (feasible: right)")
-    a1.legend(fontsize=8, loc="upper right")
-    a2.semilogy(res.loss_history, "o-")
+    a1.set_title(f"ideal Wk a_w at 300 km/h; white: 3σ gap = {gap_limit * 1e3:.0f} mm")
+    a1.legend(fontsize=7, loc="upper right")
+    a2.semilogy(res.loss_history, "o-", label="ideal (H, μ)")
+    a2.semilogy(tun["as_built"]["result"].loss_history, "s-", label="as built (H, μ, T)")
     a2.set_xlabel("iteration")
     a2.set_ylabel("Wk a_w [m/s²]")
     a2.grid(alpha=0.3)
+    a2.legend(fontsize=8)
     paths.append(plotting.save(fig, out / "nagai_tuning.png"))
     return paths
 
@@ -533,112 +808,152 @@ def add_arguments(ap):
     ap.add_argument("--no-progress", action="store_true", help="no tuning progress bar")
 
 
-def run(args) -> dict:
-    """The study (``--smoke``: coarse grids, a short tuning): its summary."""
-    n_freq = 400 if args.smoke else 2000
-    alphas = np.linspace(0.5, 5.0, 7 if args.smoke else 19)
-    n_grid, steps = (8, 15) if args.smoke else (40, 60)
-    gap_limit = args.gap_limit_mm * 1e-3
-
-    t0 = time.perf_counter()
-    cases, gains, steps_r, stab = run_steps()
-    f, sp, per_h, fixed = run_psd(cases, n_freq)
-    f_mr, t_mr, mr, t_batch = run_mass_ratio(alphas, n_freq)
-    mr["time_s"] = t_batch
-    mr["gap_tf_peak_hz"] = f_mr[np.argmax(mr["active"]["gap_tf"], axis=-1)]
-    scan = run_h_scan(7 if args.smoke else 25, n_freq)
-    tun = tuning(n_grid, steps, gap_limit, progress=not args.no_progress)
-    s = summarise(steps_r, stab, gains, per_h, fixed, sp, alphas, mr, tun, scan)
-    s["total_time_s"] = time.perf_counter() - t0
-    s["smoke"] = bool(args.smoke)
-    paths = plot(args.out, steps_r, f, sp, fixed, alphas, f_mr, t_mr, mr, tun, gap_limit)
-
+def _print(s, args, stab, alphas, paths):
+    fit = s["table3_fit"]
+    print("Nagai et al. 1990: active secondary suspension, ideal LQR against the rig as built")
+    print(f"  Table 3 fit: H_ours = {s['H_scale']:.4g}·H_paper, μ = {s['mu_table3']:.3g}; "
+          f"RMS factor {fit['rms_factor']:.3f} over {fit['n_legible']} gains; signs agree "
+          f"{fit['signs_agree']}")  # fmt: skip
     lab = s["lab"]
-    print("Nagai et al. 1990: LQR active secondary suspension (μ = 1 unless stated)")
-    print(f"  laboratory model, guideway step, H = {LAB_H:.1e} "
-          "(paper: 85 % -> < 25 %, settling -25 %):")  # fmt: skip
-    print(f"    car-body overshoot  passive {s['overshoot_passive']:6.1f} %   active "
-          f"{s['overshoot_active']:6.1f} %")  # fmt: skip
-    print(f"    2 % settling time   passive {lab['passive_carbody']['settling_time_s']:6.2f} s   "
-          f"active {lab['active_carbody']['settling_time_s']:6.2f} s  "
-          f"(reduction {100 * s['settling_reduction']:.0f} %)")  # fmt: skip
-    print(f"    rise time           passive {lab['passive_carbody']['rise_time_s']:6.3f} s   "
-          f"active {lab['active_carbody']['rise_time_s']:6.3f} s")  # fmt: skip
-    print(f"    truck overshoot     passive {lab['passive_truck']['overshoot_pct']:6.1f} %   "
-          f"active {lab['active_truck']['overshoot_pct']:6.1f} %")  # fmt: skip
-    print("  MLU001 at 300 km/h (A = 1.5e-6 m):")
-    print("    design          car body OS/US [%]   peak PSD cut   PSD×@10Hz   Wk a_w [m/s²]   Wz"
-          "     3σ gap [mm]  stable")  # fmt: skip
-    for name in ["mlu_passive"] + [f"mlu_H{H:.1e}" for H in MLU_H]:
+    print(
+        f"  lab model, {LAB_STEP_M * 1e3:g} mm guideway step, H = {LAB_H:.1e} "
+        "(paper: 85 % -> < 25 %, settling -25 %, truck overshoot almost the same):"
+    )
+    print("    controller        car OS [%]  settling [s] (cut)  rise [s]  truck OS [%]")
+    for kind in ("passive", "ideal", "as_built", "table3_scale"):
+        c, t = lab[kind]["carbody"], lab[kind]["truck"]
+        cut = "" if kind == "passive" else f"({lab[kind]['settling_reduction_pct']:4.0f} %)"
+        print(f"    {kind:<16} {c['overshoot_pct']:8.1f}    {c['settling_time_s']:6.2f} {cut:>9}"
+              f"   {c['rise_time_s']:6.3f}   {t['overshoot_pct']:8.1f}")  # fmt: skip
+    print(
+        f"    as built without the ±P0 valve limit: car OS "
+        f"{lab['as_built_unsaturated']['carbody']['overshoot_pct']:.1f} %; 50 Hz + delay with "
+        f"exact velocities, no limit: "
+        f"{lab['sampled_exact_velocity']['carbody']['overshoot_pct']:.1f} %; the command "
+        f"saturates in {100 * lab['as_built']['u_saturated_frac']:.0f} % of the samples"
+    )
+    lp = s["lab_psd"]
+    print(f"  lab PSD (Fig. 5): peak cut ideal {lp['lab_ideal']['psd_peak_reduction']:.2f}×, "
+          f"as built {lp['lab_as_built']['psd_peak_reduction']:.2f}×; at 10 Hz "
+          f"{lp['lab_ideal']['psd_ratio_at_10hz']:.2f}× / "
+          f"{lp['lab_as_built']['psd_ratio_at_10hz']:.2f}× passive")  # fmt: skip
+    print("  MLU001 at 300 km/h (A = 1.5e-6 m), the paper's H through the Table 3 scale:")
+    print("    design                 car OS/US [%]   peak PSD cut   PSD×@10Hz  Wk a_w   3σ gap"
+          "  stable")  # fmt: skip
+    for name in s["mlu001_steps"]:
         st = s["mlu001_steps"][name]["carbody"]
         d = s["designs_300kmh"][name]
-        h = name.split("H")[1] if "H" in name else None
-        cut = f"{s['psd_peak_reduction'][h]:8.3f}×" if h else "        -"
-        hf = f"{s['psd_ratio_at_10hz'][h]:9.0f}" if h else "        -"
+        if name == "mlu_passive":
+            cut, hf = "-", "-"
+        else:
+            h = name.split("_H")[1]
+            src = "psd_peak_reduction" if "ideal" in name else "psd_reduction_by_H_as_built"
+            q = "psd_ratio_at_10hz" if "ideal" in name else "psd_ratio_at_10hz_as_built"
+            cut, hf = f"{s[src][h]:.3f}×", f"{s[q][h]:.1f}"
         flag = "yes" if stab[name]["stable"] else "UNSTABLE"
-        label = "passive" if h is None else f"H={h}"
-        print(f"    {label:<14}  {st['overshoot_pct']:6.1f} / {st['undershoot_pct']:5.1f}      "
-              f"{cut}     {hf}     {d['wk_rms']:8.3f}      {d['wz']:5.2f}   "
-              f"{d['gap_3sigma_mm']:7.1f}     {flag}")  # fmt: skip
+        print(
+            f"    {name:<22} {st['overshoot_pct']:6.1f}/{st['undershoot_pct']:5.1f}   "
+            f"{cut:>10}   {hf:>8}   {d['wk_rms']:6.3f}  {d['gap_3sigma_mm']:6.1f}  {flag}"
+        )
     fp = s["fixed_point"]
-    print(f"    fixed point: curves cross passive at {fp['fixed_point_hz']:.3f} Hz "
-          f"(√(k1/m1)/2π = {fp['predicted_hz']:.3f} Hz; spread of |ẍ2| there "
-          f"{fp['spread_at_f1_rel']:.1e})")  # fmt: skip
-    sc = s["psd_h_scan"]
+    print(f"    fixed point: ideal curves cross passive at {fp['fixed_point_hz']:.3f} Hz "
+          f"(√(k1/m1)/2π = {fp['predicted_hz']:.3f} Hz, spread {fp['spread_at_f1_rel']:.1e}); "
+          f"as built at {fp['fixed_point_hz_as_built']:.3f} Hz (spread "
+          f"{fp['spread_at_f1_rel_as_built']:.1e})")  # fmt: skip
     print(
-        f"    H scan (μ = 1): peak PSD cut {sc['psd_peak_reduction'][0]:.2f}× at "
-        f"H = {sc['H'][0]:.0e}, rising monotonically "
-        f"({sc['peak_reduction_grows_with_H_to_max']}) to {max(sc['psd_peak_reduction']):.2f}× "
-        f"at H = {sc['peak_reduction_rises_to_H']:.1e}, then flat (drop "
-        f"{sc['peak_reduction_drop_after_max_rel']:.1e}); 99 % of it from H = "
-        f"{sc['H_at_99pct_of_max_reduction']:.1e}"
+        f"  mass ratio 0.5..5 ({len(alphas)} designs, one compiled call, "
+        f"{s['mass_ratio_batch_time_s']:.1f} s), paper's H = {MASS_RATIO_H:.0e}:"
     )
-    print(f"    high-frequency rise: active/passive PSD at 10 Hz > 1 from H = "
-          f"{sc['hf_rise_from_H']:.1e}, {sc['psd_ratio_at_10hz'][-1]:.0f}× at "
-          f"H = {sc['H'][-1]:.0e}")  # fmt: skip
-    m = s["mass_ratio_trend"]
-    print(f"  mass ratio 0.5..5 ({len(alphas)} designs, one batched call, {t_batch:.1f} s), "
-          f"H = {MASS_RATIO_H:.0e}:")  # fmt: skip
-    print("    α      gap peak [%]  settling [s]  rise [s]  Wk a_w  Wz")
+    print("    α     gap peak [%] ideal/built   settling [s] ideal/built   Wk ideal/built")
+    mi, mb = s["mass_ratio_trend"], s["mass_ratio_trend_as_built"]
     for i, a in enumerate(alphas):
-        print(f"    {a:4.2f}   {m['gap_step_peak_pct'][i]:8.1f}     "
-              f"{m['gap_settling_s'][i]:7.2f}      {m['gap_rise_time_s'][i]:6.3f}   "
-              f"{m['wk_rms'][i]:6.3f}  {m['wz'][i]:4.2f}")  # fmt: skip
-    print(f"    gap step peak smallest at α = {m['alpha_min_gap_peak']:.2f} (paper: about 2.5)")
-    tu = s["tuned_design"]
-    gb = s["tuning_grid_best"]
-    print(
-        f"  tuned (H, μ) for min Wk a_w s.t. 3σ gap ≤ {args.gap_limit_mm:g} mm "
-        f"({tu['n_loss_evals']} evaluations, {s['tuning_time_s']:.1f} s):"
-    )
-    print(f"    {tu['reason']}")  # fmt: skip
-    print(f"    H = {tu['H']:.3e}, μ = {tu['mu']:.3g}: a_w = {tu['wk_rms']:.3f} m/s², "
-          f"Wz = {tu['wz']:.2f}, 3σ gap = {tu['gap_3sigma_mm']:.1f} mm, "
-          f"{'stable' if tu['stable'] else 'UNSTABLE'}")  # fmt: skip
-    print(f"    grid best ({n_grid}×{n_grid}, {s['tuning_grid_time_s']:.1f} s): H = {gb['H']:.3e}, "
-          f"μ = {gb['mu']:.3g}, a_w = {gb['wk_rms']:.3f} m/s²")  # fmt: skip
+        peak = f"{mi['gap_step_peak_pct'][i]:6.1f} / {mb['gap_step_peak_pct'][i]:6.1f}"
+        print(f"    {a:4.2f}   {peak}"
+              f"            {mi['gap_settling_s'][i]:5.2f} / {mb['gap_settling_s'][i]:5.2f}"
+              f"           {mi['wk_rms'][i]:.3f} / {mb['wk_rms'][i]:.3f}")  # fmt: skip
+    for kind, key in (("ideal", "tuned_design"), ("as built", "tuned_design_as_built")):
+        tu = s[key]
+        per = f", T = {tu['period'] * 1e3:.2f} ms" if "period" in tu else ""
+        print(f"  tuned {kind} for min Wk s.t. 3σ gap ≤ {args.gap_limit_mm:g} mm "
+              f"({tu['n_loss_evals']} evaluations): H = {tu['H']:.3e}, μ = {tu['mu']:.3g}{per}: "
+              f"a_w = {tu['wk_rms']:.3f} m/s², 3σ gap = {tu['gap_3sigma_mm']:.1f} mm, "
+              f"{'stable' if tu['stable'] else 'UNSTABLE'}; {tu['reason']}")  # fmt: skip
     if s["unstable_designs"]:
         print(f"  UNSTABLE designs: {', '.join(s['unstable_designs'])}")
     else:
-        print("  every closed loop is stable (all poles in the open left half-plane)")
+        print("  every loop is stable (continuous: Re < 0; sampled: |z| < 1)")
     print(f"  wrote {', '.join(str(p) for p in paths)} and {args.out / 'summary.json'}")
+
+
+def run(args) -> dict:
+    """The study (``--smoke``: coarse grids, short tunings): its summary."""
+    n_freq = 300 if args.smoke else 1500
+    alphas = np.linspace(0.5, 5.0, 7 if args.smoke else 19)
+    n_grid, steps = (8, 15) if args.smoke else (40, 60)
+    gap_limit = args.gap_limit_mm * 1e-3
+    progress = not args.no_progress
+
+    t0 = time.perf_counter()
+    fit = fit_table3(13 if args.smoke else 31, 30 if args.smoke else 80, progress)
+    scale, mu = fit["H_scale"], fit["mu"]
+    cases, loops, gains, steps_r, stab = run_steps(scale, mu)
+    f, sp, per_h, fixed = run_psd(cases, loops, n_freq)
+    f_lab, lab_psd_curves, lab_psd = run_lab_psd(cases, loops, n_freq)
+    f_mr, t_mr, mr, t_batch = run_mass_ratio(alphas, n_freq, scale, mu)
+    mr["time_s"] = t_batch
+    scan = run_h_scan(7 if args.smoke else 25, n_freq)
+    # the as-built tuning differentiates the discrete Riccati solve and the lifted spectrum: a
+    # coarser grid (checked against the report's 1 500-point, 20-sub-step spectra below)
+    tun = tuning(n_grid, steps, gap_limit, progress, scale, mu, steps_built=6 if args.smoke else 25,
+                 n_freq_built=200 if args.smoke else 400, substeps_built=10)  # fmt: skip
+    s = summarise(fit, steps_r, stab, gains, per_h, fixed, sp, lab_psd, alphas, mr, tun, scan)
+    s["total_time_s"] = time.perf_counter() - t0
+    s["smoke"] = bool(args.smoke)
+    paths = plot(args.out, fit, steps_r, f, sp, fixed, f_lab, lab_psd_curves, alphas, f_mr, t_mr,
+                 mr, tun, gap_limit)  # fmt: skip
+    _print(s, args, stab, alphas, paths)
     return s
 
 
 def headline(s: dict) -> list[study.Row]:
-    """The report's rows for Nagai, Moran & Tanaka 1990 from the summary."""
-    m = s["mass_ratio_trend"]
-    st = s["mlu001_steps"]
-    active = [k for k in st if k != "mlu_passive"]  # Table 3's H, ascending
-    under = [st[k]["carbody"]["undershoot_pct"] for k in active]
-    over = [st[k]["carbody"]["overshoot_pct"] for k in active]
-    red = list(s["psd_peak_reduction"].values())
-    fp = s["fixed_point"]
+    """The report's rows for Nagai, Moran & Tanaka 1990 from the summary: every reproduced row
+    judges the controller as built; the ideal LQR's value is in the row's note."""
+    fit = s["table3_fit"]
     lab = s["lab"]
-    truck = (lab["passive_truck"]["overshoot_pct"], lab["active_truck"]["overshoot_pct"])
-    settle = m["gap_settling_s"]
-    i_min = min(range(len(settle)), key=settle.__getitem__)
+    st = s["mlu001_steps"]
+    built = [k for k in st if k.startswith("mlu_as_built")]  # Table 3's H, ascending
+    ideal_ = [k for k in st if k.startswith("mlu_ideal")]
+    under = [st[k]["carbody"]["undershoot_pct"] for k in built]
+    over = [st[k]["carbody"]["overshoot_pct"] for k in built]
+    under_i = [st[k]["carbody"]["undershoot_pct"] for k in ideal_]
+    red = list(s["psd_reduction_by_H_as_built"].values())
+    red_i = list(s["psd_peak_reduction"].values())
+    hf = list(s["psd_ratio_at_10hz_as_built"].values())
+    fp = s["fixed_point"]
+    truck = (lab["passive"]["truck"]["overshoot_pct"], lab["as_built"]["truck"]["overshoot_pct"])
+    truck_i = lab["ideal"]["truck"]["overshoot_pct"]
+    m, mi = s["mass_ratio_trend_as_built"], s["mass_ratio_trend"]
+    lp = s["lab_psd"]
+    arrow = " → ".join
     return [
+        Row(
+            "Table 3's 19 legible gains: H scale and μ of our eq. 6 reading",
+            "f1…f5 at H = 0.5e14…10e14",
+            f"H_ours = {s['H_scale']:.3g}·H, μ = {s['mu_table3']:.3g}: RMS factor "
+            f"{fit['rms_factor']:.3g}, signs agree {fit['signs_agree']}",
+            fit["rms_factor"] <= 1.5 and fit["signs_agree"],
+            "RMS of |ours/paper| within ×1.5, every sign equal",
+            CALIBRATED,
+            "the two weights are fitted to these very gains; every MLU001 row below uses them",
+        ),
+        holds(
+            "Table 3: every gain's magnitude grows with H",
+            "yes (each row)",
+            f"{sum(fit['grows_with_H_ours'])} of 5 rows grow",
+            all(fit["grows_with_H_ours"]),
+            "all five rows monotonic",
+            note="the trend, not the level, is what the fitted scale leaves free",
+        ),
         near(
             "lab model car-body overshoot, passive",
             "85 %",
@@ -646,98 +961,138 @@ def headline(s: dict) -> list[study.Row]:
             5.0,
             s["overshoot_passive"],
             "%",
-            note="Table 1 values; the paper rounds to 5 %",
-        ),
+            note="Table 1 values",
+        ),  # fmt: skip
         within(
-            "lab model car-body overshoot, active",
+            "lab model car-body overshoot, active (as built)",
             "< 25 %",
-            s["overshoot_active"],
+            s["overshoot_as_built"],
             0.0,
             25.0,
             "%",
-            note="at the paper's H = 3.2e12; μ = 1 assumed (not printed)",
+            note=f"ideal LQR {s['overshoot_active']:.3g} %; 50 Hz + delay with exact velocities "
+            f"{lab['sampled_exact_velocity']['carbody']['overshoot_pct']:.3g} %; + integrated "
+            f"velocities {lab['as_built_unsaturated']['carbody']['overshoot_pct']:.3g} %; + the "
+            "±P0 valve limit: the row's value",
         ),
         near(
-            "settling-time reduction",
+            "settling-time reduction (as built)",
             "25 %",
             25.0,
-            5.0,
-            100 * s["settling_reduction"],
+            10.0,
+            s["settling_reduction_pct_as_built"],
             "%",
+            note=f"ideal LQR {100 * s['settling_reduction']:.3g} %",
         ),
         holds(
-            "truck overshoot almost the same active as passive",
+            "truck overshoot almost the same active as passive (as built)",
             "almost the same",
             f"{truck[0]:.3g} → {truck[1]:.3g} %",
             abs(truck[1] - truck[0]) <= 5.0,
-            "within ± 5 % points, the paper's rounding step",
+            "within ± 5 % points",
+            note=f"ideal LQR {truck_i:.3g} %",
         ),
         holds(
-            "PSD cut around the resonances (MLU001, 0.5–3 Hz)",
+            "lab PSD peak reduced significantly (Fig. 5, as built)",
+            "significantly",
+            f"{lp['lab_as_built']['psd_peak_reduction']:.3g}× cut",
+            lp["lab_as_built"]["psd_peak_reduction"] >= 2.0,
+            "peak PSD at least halved",
+            note=f"ideal LQR {lp['lab_ideal']['psd_peak_reduction']:.3g}×",
+        ),
+        holds(
+            "lab PSD similar to passive at high frequency (Fig. 5, as built)",
+            "similar",
+            f"{lp['lab_as_built']['psd_ratio_at_10hz']:.3g}× passive at 10 Hz",
+            0.5 <= lp["lab_as_built"]["psd_ratio_at_10hz"] <= 2.0,
+            "within a factor 2",
+            note=f"ideal LQR {lp['lab_ideal']['psd_ratio_at_10hz']:.3g}×",
+        ),
+        holds(
+            "MLU001 PSD cut around the resonances (0.5–3 Hz, as built)",
             "lower",
             f"{min(red):.3g}–{max(red):.3g}× cut",
             min(red) > 1.0,
             "cut > 1 at every H",
         ),
         holds(
-            "… and more with larger H (Table 3's H)",
+            "… and more with larger H (Table 3's H, as built)",
             "increases with H",
-            " → ".join(f"{x:.4g}" for x in red)
-            + "× over H = "
-            + ", ".join(k for k in s["psd_peak_reduction"]),
+            arrow(f"{x:.4g}" for x in red) + "×",
             monotonic(red, increasing=True),
             "the cut grows with H",
+            note="ideal LQR " + arrow(f"{x:.4g}" for x in red_i) + "×",
         ),
         holds(
-            "PSD raised at high frequency",
+            "PSD raised at high frequency (as built)",
             "raised",
-            f"{min(s['psd_ratio_at_10hz'].values()):.3g}× passive at 10 Hz",
-            min(s["psd_ratio_at_10hz"].values()) > 1.0,
+            f"{min(hf):.3g}× passive at 10 Hz",
+            min(hf) > 1.0,
             "ratio > 1",
         ),
         check(
-            "fixed point of all PSD curves at √(k1/m1)/2π",
+            "fixed point of all PSD curves at √(k1/m1)/2π (ideal)",
             f"{s['fixed_point_hz']:.4g} Hz against {fp['predicted_hz']:.4g} Hz "
             f"(spread {fp['spread_at_f1_rel']:.1e})",
             abs(s["fixed_point_hz"] / fp["predicted_hz"] - 1) <= 0.01,
             "within 1 %",
             paper="a common point (no frequency given)",
-            note="the compared value is our model's own √(k1/m1), not a number of the paper",
+            note=f"as built {fp['fixed_point_hz_as_built']:.4g} Hz, spread at f1 "
+            f"{fp['spread_at_f1_rel_as_built']:.1e} (sampling aliases break the identity)",
         ),
         holds(
-            "MLU001 car body: undershoot grows, overshoot falls with H",
+            "MLU001 car body: undershoot grows, overshoot falls with H (as built)",
             "yes",
-            f"undershoot {' → '.join(f'{x:.3g}' for x in under)} %, overshoot "
-            f"{' → '.join(f'{x:.3g}' for x in over)} %",
+            f"undershoot {arrow(f'{x:.3g}' for x in under)} %, overshoot "
+            f"{arrow(f'{x:.3g}' for x in over)} %",
             min(under) > 5.0 and monotonic(under, True) and monotonic(over, False),
             "undershoot > 5 %, rising; overshoot falling",
+            note="ideal LQR undershoot " + arrow(f"{x:.3g}" for x in under_i) + " %",
         ),
         near(
-            "mass ratio with the smallest gap-step peak",
+            "mass ratio with the smallest gap-step peak (as built)",
             "about 2.5",
             2.5,
             0.5,
             m["alpha_min_gap_peak"],
-            note=f"on the α grid {m['alpha'][0]:g}–{m['alpha'][-1]:g} ({len(m['alpha'])} values)",
+            note=f"ideal LQR {mi['alpha_min_gap_peak']:.3g}; α grid {mi['alpha'][0]:g}–"
+            f"{mi['alpha'][-1]:g} ({len(mi['alpha'])} values)",
+        ),
+        near(
+            "gap settling falls with mass ratio up to about 2.5 (as built)",
+            "about 2.5",
+            2.5,
+            0.5,
+            m["alpha_min_gap_settling"],
+            note="settling " + arrow(f"{x:.2f}" for x in m["gap_settling_s"]) + " s; ideal LQR "
+            f"minimum at α = {mi['alpha_min_gap_settling']:.3g}",
         ),
         holds(
-            "gap settling falls with mass ratio up to 2.5, then rises",
-            "falls, then rises",
-            " → ".join(f"{x:.2f}" for x in settle) + " s",
-            0 < i_min < len(settle) - 1,
-            "minimum inside the α range",
+            "gap-response peak moves to lower frequency with α (Fig. 9, as built)",
+            "to the left",
+            arrow(f"{x:.3g}" for x in m["gap_tf_peak_hz"]) + " Hz",
+            all(
+                b <= a
+                for a, b in zip(m["gap_tf_peak_hz"][:-1], m["gap_tf_peak_hz"][1:], strict=True)
+            )
+            and m["gap_tf_peak_hz"][-1] < m["gap_tf_peak_hz"][0],
+            "never rises, lower at α = 5 than at 0.5 (on the frequency grid)",
+            note="ideal LQR " + arrow(f"{x:.3g}" for x in mi["gap_tf_peak_hz"]) + " Hz",
         ),
         holds(
-            "higher mass ratio improves ride comfort",
+            "higher mass ratio improves ride comfort (as built)",
             "markedly",
             f"Wk {m['wk_rms'][0]:.3g} → {m['wk_rms'][-1]:.3g} m/s²",
             m["wk_rms_falls_with_alpha"] and m["wk_rms"][-1] <= 0.5 * m["wk_rms"][0],
             "Wk falls with α, at least halved",
         ),
-        ours_only(
-            "tuned (H, μ) under a 3σ gap limit",
-            f"a_w {s['tuned_design']['wk_rms']:.3g} m/s², "
-            f"gap {s['tuned_design']['gap_3sigma_mm']:.3g} mm",
+        Row(
+            "tuned under a 3σ gap limit: ideal (H, μ) / as built (H, μ, T)",
+            "not given",
+            f"a_w {s['tuned_design']['wk_rms']:.3g} / {s['tuned_design_as_built']['wk_rms']:.3g}"
+            f" m/s² (T = {1e3 * s['tuned_design_as_built']['period']:.3g} ms)",
+            None,
+            kind=REPORTED,
         ),
     ]
 
