@@ -12,31 +12,13 @@ import scipy.integrate as si
 import scipy.linalg as sl
 import scipy.signal as ss
 
+# the continuous test systems (Q, R > 0, [[Q, N], [Nᵀ, R]] > 0) and comparisons of the CARE tests
+from test_control_lqr import _eig_match, _rel
+from test_control_lqr import _system as _continuous
+
 from maglev_jax.control import dare, discretize_lq, dlqr, dlqr_continuous_cost, lqr
 
 CASES = [(n, m, with_n) for n in (2, 4, 8) for m in (1, 2) for with_n in (False, True)]
-
-
-def _weights(rng, n, m, with_n):
-    """Q, R > 0 and N small enough that [[Q, N], [N^T, R]] > 0 (as in test_control_lqr)."""
-    L = rng.standard_normal((n, n))
-    Q = L @ L.T / n + 0.5 * np.eye(n)
-    M = rng.standard_normal((m, m))
-    R = M @ M.T / m + 0.5 * np.eye(m)
-    N = None
-    if with_n:
-        N = rng.standard_normal((n, m))
-        lam = np.linalg.eigvalsh(Q).min()
-        N *= 0.5 * np.sqrt(lam * np.linalg.eigvalsh(R).min()) / np.linalg.norm(N, 2)
-        assert np.linalg.eigvalsh(np.block([[Q, N], [N.T, R]])).min() > 0
-    return Q, R, N
-
-
-def _continuous(n, m, with_n, seed=0):
-    rng = np.random.default_rng(seed + 100 * n + 10 * m + int(with_n))
-    A = rng.standard_normal((n, n))
-    B = rng.standard_normal((n, m))
-    return (A, B) + _weights(rng, n, m, with_n)
 
 
 def _system(n, m, with_n, seed=0, dt=0.1):
@@ -45,17 +27,6 @@ def _system(n, m, with_n, seed=0, dt=0.1):
     Ac, Bc, Q, R, N = _continuous(n, m, with_n, seed)
     Ad, Bd, *_ = ss.cont2discrete((Ac, Bc, np.eye(n), np.zeros((n, m))), dt, method="zoh")
     return Ad, Bd, Q, R, N
-
-
-def _eig_match(E, E_ref):
-    E, E_ref = np.asarray(E), np.asarray(E_ref)
-    d = np.abs(E[:, None] - E_ref[None, :]).min(axis=1)
-    d_ref = np.abs(E_ref[:, None] - E[None, :]).min(axis=1)
-    return max(d.max(), d_ref.max()) / np.abs(E_ref).max()
-
-
-def _rel(x, y):
-    return np.max(np.abs(np.asarray(x) - np.asarray(y))) / max(np.max(np.abs(y)), 1e-300)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -121,7 +121,7 @@ from jax import lax
 
 from .._checks import check_positive, is_concrete
 from .._linalg import balance, expm
-from .lqr import _prepare, _sym
+from .lqr import _polish, _prepare, _sym
 
 __all__ = ["dare", "dlqr", "discretize_lq", "dlqr_continuous_cost", "SDA_MAX_ITER", "HEWER_STEPS"]
 
@@ -197,17 +197,12 @@ def _dare_solve(A, B, Q, R, N):
     G = _sym(B @ jnp.linalg.solve(R, B.T))
     S = _sda(At, G, Qt)
 
-    def res_norm(S):
-        return jnp.max(jnp.abs(_dresidual(S, A, B, Q, R, N)))
-
-    for _ in range(HEWER_STEPS):
-        F = _sym(_dresidual(S, A, B, Q, R, N))
-        Acl = A - B @ _dgain(S, A, B, R, N)
-        Snew = _sym(S + _stein(Acl, F))
-        ok = jnp.all(jnp.isfinite(Snew)) & (res_norm(Snew) <= res_norm(S))
-        ok = ok | ~jnp.all(jnp.isfinite(S))
-        S = jnp.where(ok, Snew, S)
-    return S
+    return _polish(
+        S,
+        lambda S: _dresidual(S, A, B, Q, R, N),
+        lambda S, F: _stein(A - B @ _dgain(S, A, B, R, N), F),
+        HEWER_STEPS,
+    )
 
 
 # jitted so that eager calls compile the while_loop once per shape instead of on every call

@@ -270,13 +270,23 @@ def _care_solve(A, B, Q, R, N):
     rhs = -jnp.concatenate([W[:n, :n] + eye, W[n:, :n]], axis=0)
     S = _sym(jnp.linalg.lstsq(lhs, rhs)[0])
 
-    def res_norm(S):
-        return jnp.max(jnp.abs(_residual(S, A, B, Q, R, N)))
+    return _polish(
+        S,
+        lambda S: _residual(S, A, B, Q, R, N),
+        lambda S, F: _lyap(A - B @ _gain(S, B, R, N), F),
+        NEWTON_KLEINMAN_STEPS,
+    )
 
-    for _ in range(NEWTON_KLEINMAN_STEPS):
-        F = _sym(_residual(S, A, B, Q, R, N))
-        Acl = A - B @ _gain(S, B, R, N)
-        Snew = _sym(S + _lyap(Acl, F))
+
+def _polish(S, residual, correction, steps):
+    """Newton refinement of a Riccati solution (Newton–Kleinman for the CARE, Hewer for the
+    DARE): ``S + correction(S, F(S))``, kept only if finite and not increasing the residual."""
+
+    def res_norm(S):
+        return jnp.max(jnp.abs(residual(S)))
+
+    for _ in range(steps):
+        Snew = _sym(S + correction(S, _sym(residual(S))))
         ok = jnp.all(jnp.isfinite(Snew)) & (res_norm(Snew) <= res_norm(S))
         ok = ok | ~jnp.all(jnp.isfinite(S))
         S = jnp.where(ok, Snew, S)
