@@ -11,7 +11,9 @@ integrated from the accelerations, and the PWM valves as an averaged, saturating
    is the MLU001's, and its scale applied to the lab leaves the lab car nearly passive (shown).
 1. Step responses (guideway step): the laboratory model (Table 1; the rig's 5 mm step, valve
    command limited to ±P0) passive, ideal and as built — Fig. 4; MLU001 per H — Fig. 6.
-   Overshoot, undershoot, 2 % settling and rise time by ``lti.step_info``.
+   Overshoot, undershoot, 2 % settling and rise time by ``lti.step_info``; every as-built metric
+   is the mean over the step's phase within the sampling period (20 phases; the range is in the
+   summary), since a step is not synchronised with the microcomputer.
 2. Car-body acceleration PSD: the lab model under the rig's random excitation (white guideway
    velocity, the ω⁻² displacement spectrum of its shaping filter) — Fig. 5; MLU001 at 300 km/h on
    eq. 7's guideway per H — Fig. 7, with the fixed point at √(k1/m1). The as-built spectra are the
@@ -69,6 +71,7 @@ PERIOD_BOUNDS = (2e-3, 0.05)  # s: 500 Hz … 20 Hz
 H_SCAN_DECADES = (9.0, 15.0)
 SCALE_BOUNDS = (-8.0, 2.0)  # log10 of H_ours / H_paper for the Table 3 fit
 SUBSTEPS = 20  # plant sub-steps per sampling period (1 ms)
+PHASES = np.arange(SUBSTEPS) / SUBSTEPS  # where in the period a step arrives (as-built steps)
 
 
 # --------------------------------------------------------------------------- building blocks
@@ -136,14 +139,37 @@ def step_metrics(sys, duration=STEP_DURATION):
             "truck_info": info["truck"]}  # fmt: skip
 
 
+def _phase_steps(params, loop, n_periods, height):
+    """As-built step responses for a step at each sub-step phase of the sampling period (a
+    laboratory step is not synchronised with the microcomputer): stacked responses and
+    ``lti.step_info`` of car body and truck per phase."""
+
+    def one(phase):
+        r = ah.as_built_step(params, loop, height=height, phase=phase, n_periods=n_periods)
+        return r, {b: lti.step_info(r["t"], r[b] / height, 1.0) for b in ("carbody", "truck")}
+
+    return jax.vmap(one)(jnp.asarray(PHASES))
+
+
 def step_metrics_sampled(params, loop, duration=STEP_DURATION, height=1.0):
-    r = ah.as_built_step(params, loop, duration=duration, height=height)
-    info = _infos(r["t"], r, height)
-    return {"t": np.asarray(r["t"]), "carbody": np.asarray(r["carbody"]) / height,
-            "truck": np.asarray(r["truck"]) / height, "u": np.asarray(r["u"]),
-            "u_saturated_frac": float(np.mean(np.abs(np.asarray(r["u"])) >= 0.999 * float(
-                loop.u_max))) if np.isfinite(float(loop.u_max)) else 0.0,
-            "carbody_info": info["carbody"], "truck_info": info["truck"]}  # fmt: skip
+    """Step metrics of a sampled loop, each the mean over the step's phase (with its range);
+    the plotted response is the mid-period phase's."""
+    rs, infos = jax.jit(_phase_steps, static_argnums=(2,))(
+        params, loop, int(round(duration / PERIOD)), height
+    )
+    i = int(np.argmin(np.abs(PHASES - 0.5)))
+    u = np.asarray(rs["u"])
+    lim = float(loop.u_max)
+    out = {"t": np.asarray(rs["t"][i]), "carbody": np.asarray(rs["carbody"][i]) / height,
+           "truck": np.asarray(rs["truck"][i]) / height, "u": u[i],
+           "u_saturated_frac": float(np.mean(np.abs(u) >= 0.999 * lim)) if np.isfinite(lim)
+           else 0.0}  # fmt: skip
+    for b in ("carbody", "truck"):
+        out[b + "_info"] = {k: float(np.nanmean(v)) for k, v in infos[b].items()}
+        out[b + "_info_range"] = {k: [float(np.nanmin(v)), float(np.nanmax(v))]
+                                  for k, v in infos[b].items()}  # fmt: skip
+        out[b + "_info_phase_unsettled"] = int(np.sum(~np.isfinite(infos[b]["settling_time_s"])))
+    return out
 
 
 def ideal(params, H, mu):
@@ -375,17 +401,20 @@ def run_mass_ratio(alphas, n_freq, scale, mu):
         for kind in ("passive", "ideal", "as_built"):
             if kind == "as_built":
                 _, loop = as_built(p, H, mu)
-                r = ah.as_built_step(p, loop, n_periods=int(round(STEP_DURATION / PERIOD)))
+                rs, infos = _phase_steps(p, loop, int(round(STEP_DURATION / PERIOD)), 1.0)
+                r = jax.tree.map(lambda x: x[len(PHASES) // 2], rs)  # plotted: mid-period
+                info = {k: jnp.nanmean(v) for k, v in infos["truck"].items()}  # over the phase
                 s = spectra_sampled(loop, f, w)
                 margin = jnp.log(jnp.max(jnp.abs(loop.poles()))) / PERIOD
             else:
                 sys = ah.passive(p) if kind == "passive" else ideal(p, H, mu)[1]
                 r = ah.guideway_step(sys, duration=STEP_DURATION, dt=STEP_DT)
+                info = lti.step_info(r["t"], r["truck"], 1.0)
                 s = spectra(sys, f, w)
                 margin = jnp.max(jnp.real(lti.poles(sys)))
             out[kind] = {
                 "gap_step": r["gap"][:: max(1, r["gap"].shape[0] // n)],
-                "truck_info": lti.step_info(r["t"], r["truck"], 1.0),
+                "truck_info": info,
                 "gap_tf": s["gap_tf"],
                 "wk_rms": s["wk_rms"],
                 "wz": s["wz"],
@@ -527,6 +556,9 @@ def _lab_summary(steps, kind):
                                            / p["carbody_info"]["settling_time_s"]),
         "carbody": a["carbody_info"],
         "truck": a["truck_info"],
+        **({"carbody_range": a["carbody_info_range"], "truck_range": a["truck_info_range"],
+            "unsettled_phases": a["carbody_info_phase_unsettled"]}
+           if "carbody_info_range" in a else {}),
     }  # fmt: skip
 
 
@@ -982,7 +1014,14 @@ def headline(s: dict) -> list[study.Row]:
             10.0,
             s["settling_reduction_pct_as_built"],
             "%",
-            note=f"ideal LQR {100 * s['settling_reduction']:.3g} %",
+            note=f"ideal LQR {100 * s['settling_reduction']:.3g} %; mean over the step's phase"
+            + (
+                ", settling {:.2g}–{:.2g} s over it".format(
+                    *lab["as_built"]["carbody_range"]["settling_time_s"]
+                )
+                if "carbody_range" in lab["as_built"]
+                else ""
+            ),
         ),
         holds(
             "truck overshoot almost the same active as passive (as built)",

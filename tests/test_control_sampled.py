@@ -210,3 +210,21 @@ def test_errors():
     unstable = ah.as_built(LAB, -50 * np.asarray(K), delay=False)
     with pytest.raises(ValueError, match="unstable"):
         unstable.check()
+
+
+def test_step_phase_matters_only_with_integrated_velocities():
+    """A step just after a sample and one just before differ little with exact velocities and a
+    lot with trapezoid-integrated ones (the sampled acceleration jump); bad phases are refused."""
+    K = ah.sampled_gain(LAB, 3.2e12, delay=True)
+    spread = {}
+    for vel in ("true", "integrated"):
+        loop = ah.as_built(LAB, K, velocity=vel)
+        os_ = []
+        for phase in (0.0, 0.95):
+            r = ah.as_built_step(LAB, loop, duration=4.0, phase=phase)
+            assert float(r["truck"][0]) == pytest.approx(0.0, abs=1e-12)  # t = 0⁺
+            os_.append(float(lti.step_info(r["t"], r["carbody"], 1.0)["overshoot_pct"]))
+        spread[vel] = abs(os_[1] - os_[0])
+    assert spread["true"] < 3.0 and spread["integrated"] > 20.0
+    with pytest.raises(ValueError, match="phase"):
+        ah.as_built_step(LAB, ah.as_built(LAB, K), phase=1.0)

@@ -52,10 +52,13 @@ def test_nagai_headline_results(nagai):
     _, s = nagai
     assert 80.0 < s["overshoot_passive"] < 90.0
     lab = s["lab"]
-    # sampling and delay alone barely change the ideal step; the integrated velocities do
-    exact = lab["sampled_exact_velocity"]["carbody"]["overshoot_pct"]
-    assert abs(exact - s["overshoot_active"]) < 5.0
-    assert lab["as_built_unsaturated"]["carbody"]["overshoot_pct"] > exact + 10.0
+    # sampling and delay alone barely change the ideal step; the integrated velocities do: they
+    # slow the settling and make the step's phase within the period matter
+    exact = lab["sampled_exact_velocity"]["carbody"]
+    assert abs(exact["overshoot_pct"] - s["overshoot_active"]) < 5.0
+    assert lab["as_built_unsaturated"]["carbody"]["settling_time_s"] > 2 * exact["settling_time_s"]
+    lo, hi = lab["as_built"]["carbody_range"]["overshoot_pct"]
+    assert hi - lo > 20.0 and lo <= s["overshoot_as_built"] <= hi
     for key in ("psd_peak_reduction", "psd_reduction_by_H_as_built"):
         red = [s[key][h] for h in H_KEYS]
         assert min(red) > 5.0 and np.all(np.diff(red) > 0)

@@ -506,26 +506,46 @@ def as_built(
     return SampledLoop(**plant, Cy=Cy, Ac=Ac, Bc=Bc, Cc=Cc, Dc=Dc, Eu=Eu, **common)
 
 
-def as_built_step(params: Params, loop: SampledLoop, duration=5.0, height=1.0, *, n_periods=None):
-    r"""Guideway step x0 = h·1(t) through the hybrid loop :func:`as_built` (as
-    :func:`guideway_step`: the step is the jump Δx1(0⁺) = −h, read by the first sample), with the
-    valve saturation. Returns ``{"t", "truck", "carbody", "u", <every output>}``: absolute
-    displacements [m] (both settle at h), ``u`` the saturated command per sample [Pa], ``t`` [s]
-    at the sub-step instants; ``duration`` [s], ``height`` h [m]. Source: Nagai 1990 Fig. 4 (the
-    rig's step responses). Under ``jit``/``vmap`` the period may be traced: pass ``n_periods``
-    (the number of sampling periods) instead of relying on ``duration``."""
+def as_built_step(
+    params: Params, loop: SampledLoop, duration=5.0, height=1.0, *, phase=0.5, n_periods=None
+):
+    r"""Guideway step x0 = h·1(t − t_s) through the hybrid loop :func:`as_built`, with the valve
+    saturation, the step arriving ``phase``·T after a sampling instant (0 ≤ phase < 1, rounded to
+    the loop's sub-steps; 0.5 by default).
+
+    The phase matters once the velocities are integrated: the step makes the truck's
+    acceleration jump, and the trapezoidal rule credits the sampled jump with half a period of
+    velocity whatever happened in between — no error on average over the phase, but from
+    −T/2·Δa to +T/2·Δa for one step (the lab car's overshoot ranges over 4–41 % with the phase).
+    A laboratory step is not synchronised with the microcomputer: average over phases to
+    predict a measurement. The step is the jump Δx1 = −h at t_s; the record starts just after
+    it (t = 0⁺).
+
+    Returns ``{"t", "truck", "carbody", "u", <every output>}`` from the step on: ``t`` [s] since
+    the step at the sub-step instants, the absolute displacements [m] (both settle at h), ``u``
+    the saturated command per sample [Pa] (from the sample before the step); ``duration`` [s],
+    ``height`` h [m]. Under ``jit``/``vmap`` the period may be traced: pass ``n_periods`` (the
+    number of sampling periods) instead of relying on ``duration``; ``phase`` may be traced.
+    Source: Nagai 1990 Fig. 4 (the rig's step responses)."""
     check_positive("duration", duration, unit="s")
     check_finite("height", height)
+    if is_concrete(phase) and not 0.0 <= float(phase) < 1.0:
+        raise ValueError(f"phase must lie in [0, 1) (a fraction of the period); got {phase!r}")
     if n_periods is None:
         if not is_concrete(loop.period):
             raise ValueError(
                 "as_built_step: the loop's period is traced (inside jit/vmap); pass n_periods"
             )
         n_periods = int(round(float(duration) / float(loop.period)))
-    n = n_periods
+    m = loop.substeps
     h = as_float(height)
-    r = loop.simulate(n, x0=h * state_space(params).B[:, 1])
-    out = {name: r["o"][:, i] for i, name in enumerate(loop.outputs)}
+    j = jnp.clip(jnp.round(as_float(phase) * m), 0, m - 1).astype(jnp.int32)
+    w = jnp.zeros((n_periods + 1) * m).at[j].set(h / loop.dt)  # ẋ0: an impulse of area h
+    r = loop.simulate(n_periods + 1, w=w)
+    N = n_periods * m
+    o = jax.lax.dynamic_slice_in_dim(r["o"], j, N, axis=0)
+    o = o.at[0].add(0.5 * h * (loop.Co @ loop.bw))  # t = 0⁺: after the jump, not half of it
+    out = {name: o[:, i] for i, name in enumerate(loop.outputs)}
     x1 = out["gap"] + h
-    return {"t": r["t"], "truck": x1, "carbody": x1 + out["carbody_disp_rel"], "u": r["u"][:, 0],
-            **out}  # fmt: skip
+    return {"t": jnp.arange(N) * loop.dt, "truck": x1, "carbody": x1 + out["carbody_disp_rel"],
+            "u": r["u"][:, 0], **out}  # fmt: skip
