@@ -165,9 +165,11 @@ def step_metrics_sampled(params, loop, duration=STEP_DURATION, height=1.0):
            "u_saturated_frac": float(np.mean(np.abs(u) >= 0.999 * lim)) if np.isfinite(lim)
            else 0.0}  # fmt: skip
     for b in ("carbody", "truck"):
-        out[b + "_info"] = {k: float(np.nanmean(v)) for k, v in infos[b].items()}
-        out[b + "_info_range"] = {k: [float(np.nanmin(v)), float(np.nanmax(v))]
-                                  for k, v in infos[b].items()}  # fmt: skip
+        v = {k: np.asarray(x) for k, x in infos[b].items()}
+        ok = {k: x[np.isfinite(x)] for k, x in v.items()}  # NaN: did not settle in the record
+        out[b + "_info"] = {k: float(x.mean()) if x.size else float("nan") for k, x in ok.items()}
+        out[b + "_info_range"] = {k: [float(x.min()), float(x.max())] if x.size else [np.nan] * 2
+                                  for k, x in ok.items()}  # fmt: skip
         out[b + "_info_phase_unsettled"] = int(np.sum(~np.isfinite(infos[b]["settling_time_s"])))
     return out
 
