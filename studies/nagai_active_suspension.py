@@ -727,11 +727,13 @@ def plot(out, fit, steps, f, sp, fixed, f_lab, lab_psd, alphas, f_mr, t_mr, mr, 
     paths.append(plotting.save(fig, out / "nagai_step_responses.png"))
     # 2a. Fig. 5
     fig, ax = plt.subplots(figsize=(7, 4.8))
+    labels = {"lab_as_built": "as built (50 Hz, delay, integrated v; linear: no valve limit)"}
     for name, label, ls in lab[:3]:
-        ax.loglog(f_lab, lab_psd[name], ls, label=label)
+        ax.loglog(f_lab, lab_psd[name], ls, label=labels.get(name, label))
     ax.set_xlim(0.3, 30)
+    ax.set_ylim(1e-3, None)
     ax.set_xlabel("frequency [Hz]")
-    ax.set_ylabel("car-body acceleration PSD per unit ẋ0 PSD [(m/s²)²/Hz per (m/s)²/(rad/s)]")
+    ax.set_ylabel("car-body acceleration PSD per unit ẋ0 PSD\n[(m/s²)²/Hz per (m/s)²/(rad/s)]")
     ax.set_title("lab model under the rig's random excitation (Fig. 5)")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
