@@ -16,6 +16,8 @@ import pytest
 
 from maglev_jax import drives
 from maglev_jax.guideway import geometry as ge
+from maglev_jax.guideway import spectra
+from maglev_jax.guideway.profiles import synthesize
 from maglev_jax.magnets import ems
 from maglev_jax.models import intercar_curving as ic
 from maglev_jax.simulate import simulate
@@ -215,6 +217,24 @@ def test_vmapped_runs_match_a_single_run(runs):
         np.testing.assert_allclose(runs["R180"][name][1], single[name], rtol=0, atol=1e-5 * scale)
 
 
+def test_alignment_irregularity_excites_the_lateral_plane_antisymmetrically():
+    """On a straight track a seeded alignment irregularity moves the train sideways; the mirrored
+    irregularity gives the mirrored response, and the held-gap model ignores the elevation."""
+    al = STRAIGHT
+    prof = synthesize(jax.random.key(3), spectra.german, 240.0, 0.25, x0=-40.0,
+                      omega_min=0.2, omega_max=2.0, alignment=spectra.german)  # fmt: skip
+    mirrored = eqx.tree_at(lambda q: q.alignment, prof, -prof.alignment)
+    no_elev = eqx.tree_at(lambda q: q.elevation, prof, 0.0 * prof.elevation)
+    drive = drives.ConstantSpeed(ge.KIMM_TEST_SPEED[180.0])
+    o = [ic.run(P, drive, ic.Track(al, q), t1=8.0, n_save=201).outputs
+         for q in (prof, mirrored, no_elev)]  # fmt: skip
+    assert np.abs(o[0]["lateral_gap"]).max() > 1e-4
+    for name in ("yaw_acc", "lateral_gap", "lateral_acc_floor"):
+        a = o[0][name]
+        np.testing.assert_allclose(o[1][name], -a, atol=1e-6 * np.abs(a).max(), err_msg=name)
+        np.testing.assert_allclose(o[2][name], a, atol=1e-6 * np.abs(a).max(), err_msg=name)
+
+
 # The KIMM runs ------------------------------------------------------------------------------------
 
 
@@ -344,6 +364,10 @@ def test_bad_input():
         ic.Params.kimm_urban(levitation=1)
     with pytest.raises(ValueError, match="c_air_y"):
         ic.Params.kimm_urban(c_air_y=-1.0)
+    # an irregularity that stops short of the run's end
+    short = synthesize(jax.random.key(0), spectra.german, 100.0, 0.5, x0=-30.0)
+    with pytest.raises(ValueError, match="excitation.irregularity must cover"):
+        ic.run(P, drives.ConstantSpeed(10.0), ic.Track(al, short))
     with pytest.raises(ValueError, match="m_car"):
         ic.Params.kimm_urban(m_car=float("nan"))
     with pytest.raises(ValueError, match="bogie_offsets"):

@@ -663,6 +663,23 @@ def run_time(p: Params, drive, al: geometry.CompoundAlignment, tail=20.0) -> jax
     return (al.length + tail - drive.start + p.car_pitch) / drive.speed
 
 
+def _check_coverage(p: Params, drive, track: Track, t1) -> None:
+    """``ValueError`` unless the irregularity profile covers every magnet point over [0, t1]
+    (concrete values only: traced ones are clipped by ``Profile.value``, docs/errors.md)."""
+    irr = track.irregularity
+    if irr is None or not is_concrete((irr.x0, irr.dx, drive.start, drive.speed, t1, p.car_pitch)):
+        return
+    reach = float(np.max(np.abs(np.asarray(p.bogie_offsets)))) + float(p.magnet_half_spacing)
+    lo = float(drive.start) - float(p.car_pitch) - reach
+    hi = float(drive.start) + float(drive.speed) * float(t1) + reach
+    x0, end = float(irr.x0), float(irr.x0) + float(irr.length)
+    if lo < x0 or hi > end:
+        raise ValueError(
+            f"excitation.irregularity must cover the magnets' arc positions over the run, "
+            f"[{lo:.2f}, {hi:.2f}] m; it covers [{x0:.2f}, {end:.2f}] m"
+        )
+
+
 def run(
     params: Params,
     drive,
@@ -687,12 +704,14 @@ def run(
     curving runs, docs/PAPERS.md §4). Traceable in ``p``, the track and the speed (``vmap``
     over curves, seeds, damper settings, speeds; ``grad`` through the solve with the default
     reverse-mode adjoint, ``jacfwd`` with ``adjoint=diffrax.ForwardMode()``). Further keyword
-    arguments go to :func:`maglev_jax.simulate.simulate`. The speed must be > 0
+    arguments go to :func:`maglev_jax.simulate.simulate`. The speed must be > 0 and a
+    :class:`Track`'s irregularity must cover the magnets' arc positions over the run
     (``ValueError``, for concrete values)."""
     p = params
     args = _args((p, drive, excitation))
     track = args.excitation
     t1 = run_time(p, drive, track, tail) if t1 is None else t1
+    _check_coverage(p, drive, track, t1)
     jumps = jump_times(p, drive, track)
     if drive.jump_times:
         jumps = jnp.concatenate([jumps, jnp.asarray(drive.jump_times, jumps.dtype)])
