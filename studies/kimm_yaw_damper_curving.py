@@ -10,9 +10,10 @@ gradient-based sizing of the damper's Fig. 4 curve (KIMM paper; docs/PAPERS.md �
    damper curve's three coefficients (slope c1 below the knee, c2 above it, knee velocity v_k)
    by forward-mode autodiff through the diffrax solve (``ForwardMode``: three tangents, one
    pass) and checked against central finite differences; ``maglev_jax.tune`` minimises the
-   loss over c1 ∈ [3e4, 3e6] N·s/m, c2 ∈ [0, 3e4] N·s/m, v_k ∈ [0.01, 0.3] m/s, starting from a
-   milder damper (1e5, 1e4, 0.1), subject to the smooth maximum lateral gap ≤ 1.10 × the undamped train's
-   maximum (the damper must not cost curving safety; always below the 13.5 mm contact margin).
+   loss over c1 ∈ [3e4, 3e6] N·s/m, c2 ∈ [0, 3e4] N·s/m, v_k ∈ [0.01, 0.3] m/s, starting from
+   a milder damper (1e5, 1e4, 0.1), subject to the smooth maximum lateral gap ≤ 1.10 × the
+   undamped train's maximum (the damper must not cost curving safety; always below the 13.5 mm
+   contact margin).
    The tuning runs on the model's held-gap reduction (``levitation=False``: 3 000 instead of
    48 000 solver steps per R60 run; the levitated model's lateral response differs from it by
    under 1 %, an own-check row below).
@@ -384,8 +385,9 @@ def run(args) -> dict:
             "loss": loss_check,
             "max_lateral_gap_any_bogie_mm": gap_check,
             "within_gap_limit": bool(gap_check <= gap_limit_mm * (1 + 1e-9)),
-            "levitated_seed_means": {c: {m: seeded[c]["tuned"][m]["mean"] for m in keys_out}
-                                     for c in CURVES},  # fmt: skip
+            "levitated_seed_means": {
+                c: {m: seeded[c]["tuned"][m]["mean"] for m in keys_out} for c in CURVES
+            },  # fmt: skip
         },
         "gradient_check": {
             "at": {k: float(preset[k]) for k in DAMPER},
@@ -417,8 +419,11 @@ def run(args) -> dict:
         "swings_are": "largest peak-to-peak over the run of any magnet point's vertical gap and "
         "coil current (all 32 points)",
         "solver_ok": solver_ok,
-        "times_s": {"held_first_call_with_compile": t_held_first, "levitated_per_curve": t_lev,
-                    "n_levitated_runs_per_curve": 3 * (n_seeds + 1)},  # fmt: skip
+        "times_s": {
+            "held_first_call_with_compile": t_held_first,
+            "levitated_per_curve": t_lev,
+            "n_levitated_runs_per_curve": 3 * (n_seeds + 1),
+        },  # fmt: skip
         "n_save": n_save,
         "smoke": bool(args.smoke),
     }

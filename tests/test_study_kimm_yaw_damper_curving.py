@@ -37,8 +37,9 @@ def test_kimm_yaw_damper_smoke(tmp_path):
         for key in ("peak_yaw_acc", "rms_lateral_vibration_acc", "gap_swing_mm"):
             assert s[key][curve]["without_damper"] > smooth["without_damper"][key]
         # the quasi-static part dominates the raw RMS on the smooth track; Wd removes it
-        assert smooth["without_damper"]["rms_lateral_vibration_acc"] < 0.5 * (
-            smooth["without_damper"]["rms_lateral_acc"]
+        assert (
+            smooth["without_damper"]["rms_lateral_vibration_acc"]
+            < 0.5 * (smooth["without_damper"]["rms_lateral_acc"])
         )
         gap = s["max_lateral_gap_mm"][curve]
         assert 1.0 < gap["without_damper"] < 13.5 and 1.0 < gap["with_damper"] < 13.5
@@ -50,8 +51,9 @@ def test_kimm_yaw_damper_smoke(tmp_path):
         assert 0 < d["kinematic_peak_yaw_acc"][curve] < smooth["without_damper"]["peak_yaw_acc"]
     # the curving gaps: the 60 m curve needs more than the 180 m one
     sm = d["smooth_track"]
-    assert sm["R60"]["without_damper"]["max_lateral_gap_mm"] > 2 * (
-        sm["R180"]["without_damper"]["max_lateral_gap_mm"]
+    assert (
+        sm["R60"]["without_damper"]["max_lateral_gap_mm"]
+        > 2 * (sm["R180"]["without_damper"]["max_lateral_gap_mm"])
     )
     assert d["levitated_vs_held"]["max_relative_deviation"] < 0.02
     td = s["tuned_damper"]
@@ -96,8 +98,10 @@ def _summary():
         "seeded": {"R60": per_curve, "R180": per_curve},
         "smooth_track": {"R60": smooth, "R180": smooth},
         "kinematic_peak_yaw_acc": {"R60": 0.04, "R180": 0.023},
-        "sensitivity_held": {"c_air_y_damped": {"R60": sens, "R180": sens},
-                             "cant_3deg": {"R60": sens, "R180": sens}},  # fmt: skip
+        "sensitivity_held": {
+            "c_air_y_damped": {"R60": sens, "R180": sens},
+            "cant_3deg": {"R60": sens, "R180": sens},
+        },  # fmt: skip
         "levitated_vs_held": {"max_relative_deviation": 0.004},
     }
     s["tuned_damper"] = {
