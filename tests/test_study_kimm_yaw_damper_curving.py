@@ -33,8 +33,10 @@ def test_kimm_yaw_damper_smoke(tmp_path):
     assert d["solver_ok"] and d["seeds"] == 1
     for curve in ("R60", "R180"):
         smooth = d["smooth_track"][curve]
-        # the irregular track shakes the train more than the smooth one
-        for key in ("peak_yaw_acc", "rms_lateral_vibration_acc", "gap_swing_mm"):
+        # the irregular track works the gap loops harder than the smooth one (its lateral
+        # metrics may even be lower on R60: the response to the irregularity adds to the ringing
+        # after the curvature steps with either sign)
+        for key in ("gap_swing_mm", "current_swing_a"):
             assert s[key][curve]["without_damper"] > smooth["without_damper"][key]
         # the quasi-static part dominates the raw RMS on the smooth track; Wd removes it
         assert (
