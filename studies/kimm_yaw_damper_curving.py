@@ -24,11 +24,15 @@ gradient-based sizing of the damper's Fig. 4 curve (KIMM paper; docs/PAPERS.md �
    tuned one, on the smooth track and on ``--seeds`` irregular ones (German low-disturbance
    spectra, ORE B176, docs/RIDE.md: vertical profile and alignment with independent phases,
    wavelengths 3–30 m; one vmapped call per curve). Metrics as the paper measured them (§3.3),
-   per run: the peak yaw acceleration of the cars (max over both cars), the lateral
+   per run: the peak yaw acceleration of the cars (max over both cars while their centres are
+   within the curve: from the first curvature change less 4.5 m to the last plus 4.5 m and a
+   quarter yaw period of travel — the peaks the curvature changes cause, not those the
+   irregularities raise on the tangents; the whole run's peak is in ``details``), the lateral
    acceleration a car-fixed accelerometer over the end bogies reads — RMS with its quasi-static
    part and ISO 2631 Wd-weighted (the weighting's 0.4 Hz high-pass removes the curving part:
-   the *vibration*), the maximum lateral gap of the bogies next to the damper (4 and 5), the
-   largest peak-to-peak swing of any magnet point's vertical gap and coil current. The summary
+   the *vibration*) over the whole run, the maximum lateral gap of the bogies next to the
+   damper (4 and 5), the largest peak-to-peak swing of any magnet point's vertical gap and coil
+   current. The summary
    gives seed means (``summary.json`` keys), spreads and the smooth-track values (``details``).
 3. Where the effects stay small, why: the kinematic share of the peak yaw acceleration (a car
    whose end bogies follow the track yaws at V²(κ(s + a) − κ(s − a))/(2a), a = 4.5 m, whatever
@@ -76,6 +80,7 @@ C_AIR_Y_DAMPED = 1.7e3  # N·s/m, the sensitivity row's lateral air-spring dampi
 CANT_TEXT_R180 = math.radians(3.0)  # KIMM §2.1's "38" (OCR for 3°): the test track's cant
 IRREGULARITY = dict(level="low", wavelengths=(3.0, 30.0), dx=0.25, margin=40.0)
 FLOOR_X = 4.5  # m, the accelerometers over the end bogies (ic.outputs' lateral_acc_floor)
+YAW_QUARTER_PERIOD = 0.3  # s, a quarter of the ≈ 1.2 s car-yaw period (the peak window)
 
 STUDY = study.Study("kimm_yaw_damper_curving", paper="kimm", kind="reproduction", order=1,
                     args=("--no-progress",))  # fmt: skip
@@ -168,16 +173,30 @@ def make_levitated(p, n_save):
     return jax.jit(jax.vmap(per_track, in_axes=(0, None, None)))
 
 
-def run_metrics(o, k_d, k_t) -> dict:
-    """Headline numbers of one levitated run (numpy outputs ``o``; damper k_d, track k_t)."""
+def curve_window(al, speed) -> tuple[float, float]:
+    """The car-centre positions [m] over which the yaw-acceleration peak is taken: from the
+    first curvature change less the end bogie's offset to the last change plus that offset and
+    a quarter of the car-yaw period of travel (the peaks the curvature changes cause; the
+    irregular tangents before and after the curve excluded)."""
+    cp = change_points(al)
+    return float(cp.min() - FLOOR_X), float(cp.max() + FLOOR_X + speed * YAW_QUARTER_PERIOD)
+
+
+def run_metrics(o, k_d, k_t, window) -> dict:
+    """Headline numbers of one levitated run (numpy outputs ``o``; damper k_d, track k_t; the
+    peak yaw acceleration over the car-centre ``window`` [m] of :func:`curve_window`)."""
     g = lambda name: o[name][k_d, k_t]  # noqa: E731
     dt = float(g("t")[1] - g("t")[0])
+    s = g("car_position")
+    in_curve = (s >= window[0]) & (s <= window[1])  # (T, 2 cars)
+    yaw = np.abs(g("yaw_acc"))
     a = g("lateral_acc_floor")  # (T, 2 cars, 2 points)
     aw = np.asarray(iso2631.weighted_rms_series(a, dt, "Wd", axis=0))
     gap_b = np.abs(g("lateral_gap")[:, list(ic.DAMPER_BOGIES)])
     return {
-        "peak_yaw_acc": float(np.abs(g("yaw_acc")).max()),
-        "peak_yaw_acc_per_car": np.abs(g("yaw_acc")).max(axis=0).tolist(),
+        "peak_yaw_acc": float(np.where(in_curve, yaw, 0.0).max()),
+        "peak_yaw_acc_per_car": np.where(in_curve, yaw, 0.0).max(axis=0).tolist(),
+        "peak_yaw_acc_whole_run": float(yaw.max()),
         "rms_lateral_acc": float(np.sqrt(np.mean(a**2))),
         "rms_lateral_vibration_acc": float(np.sqrt(np.mean(aw**2))),
         "rms_lateral_vibration_acc_per_point": aw.tolist(),
@@ -335,8 +354,11 @@ def run(args) -> dict:
         o = make(dampers, tracks, speeds[k])
         out[c] = jax.tree.map(np.asarray, jax.block_until_ready(o))
         t_lev[c] = time.perf_counter() - t0
-    per_run = {c: [[run_metrics(out[c], d, t) for t in range(n_seeds + 1)] for d in range(3)]
-               for c in CURVES}  # fmt: skip
+    windows = {c: curve_window(als[k], float(speeds[k])) for k, c in enumerate(CURVES)}
+    per_run = {
+        c: [[run_metrics(out[c], d, t, windows[c]) for t in range(n_seeds + 1)] for d in range(3)]
+        for c in CURVES
+    }
     keys_out = ("peak_yaw_acc", "rms_lateral_vibration_acc", "max_lateral_gap_mm",
                 "gap_swing_mm", "current_swing_a", "rms_lateral_acc")  # fmt: skip
     seeded = {c: {DAMPERS[d]: {m: spread([r[m] for r in per_run[c][d][1:]]) for m in keys_out}
@@ -357,7 +379,7 @@ def run(args) -> dict:
         for d, h in ((0, h_off), (1, h_on)):
             pk, gp = held_metric(h, k)
             m = smooth[c][DAMPERS[d]]
-            rows[DAMPERS[d]] = {"peak_yaw_acc": [m["peak_yaw_acc"], pk],
+            rows[DAMPERS[d]] = {"peak_yaw_acc": [m["peak_yaw_acc_whole_run"], pk],
                                 "max_lateral_gap_mm": [m["max_lateral_gap_mm"], gp]}  # fmt: skip
         lev_vs_held[c] = rows
     lev_held_dev = max(abs(v[0] / v[1] - 1) for c in CURVES for d in lev_vs_held[c].values()
@@ -406,6 +428,7 @@ def run(args) -> dict:
         "levitated_vs_held": {"runs": lev_vs_held, "max_relative_deviation": lev_held_dev},
         "kinematic_peak_yaw_acc": kinematic,
         "sensitivity_held": sens,
+        "peak_yaw_window_m": windows,
         "peak_positions_smooth": {
             c: {DAMPERS[d]: peak_positions(out[c], d, als[k]) for d in range(2)}
             for k, c in enumerate(CURVES)

@@ -49,6 +49,11 @@ def test_kimm_yaw_damper_smoke(tmp_path):
         assert smooth["with_damper"]["min_vertical_gap_mm"] > 6.0
         assert 0.0 < smooth["with_damper"]["gap_swing_mm"] < 2.0
         assert smooth["with_damper"]["current_swing_a"] > 0.1
+        # the peak in the curve is the whole run's on the smooth track, not on an irregular one
+        sw = smooth["without_damper"]
+        assert sw["peak_yaw_acc"] == sw["peak_yaw_acc_whole_run"]
+        seeded = d["seeded"][curve]["without_damper"]["peak_yaw_acc"]["mean"]
+        assert seeded == s["peak_yaw_acc"][curve]["without_damper"]
         # the end-bogie chord's kinematic yaw acceleration is below the simulated peak
         assert 0 < d["kinematic_peak_yaw_acc"][curve] < smooth["without_damper"]["peak_yaw_acc"]
     # the curving gaps: the 60 m curve needs more than the 180 m one
