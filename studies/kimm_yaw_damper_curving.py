@@ -520,7 +520,7 @@ def headline(s: dict) -> list[study.Row]:
                 f"{c}: the damper lowers the peak yaw acceleration",
                 "clearly",
                 f"{pk['without_damper']:.3g} → {pk['with_damper']:.3g} rad/s² "
-                f"(−{_cut(pk):.1%}; {sp('peak_yaw_acc')})",
+                f"({-_cut(pk):+.1%}; {sp('peak_yaw_acc')})",
                 _cut(pk) >= 0.1,
                 "clearly: ≥ 10 % lower",
                 note=f"{cond}; the preset damper is assumed (Fig. 4's shape, its numbers not "

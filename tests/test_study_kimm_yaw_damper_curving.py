@@ -133,7 +133,7 @@ def test_kimm_rows():
     assert kinds.count(study.REPRODUCED) == 6 and kinds.count(study.OWN_CHECK) == 3
     assert kinds.count(study.REPORTED) == 5
     assert all(r.agrees for r in rows if r.kind != study.REPORTED)
-    assert rows[0].ours.startswith("0.5 → 0.3 rad/s² (−40.0%; cut per seed 40.0%…41.7%)")
+    assert rows[0].ours.startswith("0.5 → 0.3 rad/s² (-40.0%; cut per seed 40.0%…41.7%)")
     s["peak_yaw_acc"]["R180"]["with_damper"] = 0.48  # only 4 % lower: not "clearly"
     s["max_lateral_gap_mm"]["R60"]["with_damper"] = 14.0  # beyond the contact limit
     s["details"]["levitated_vs_held"]["max_relative_deviation"] = 0.05
