@@ -123,22 +123,17 @@ class Beam(ParamModule):
             if v.shape != (n,):
                 raise ValueError(f"{name} must have shape ({n},) (one per segment); got {v.shape}")
             check_positive(name, v)
-        if len(self.supports) != n + 1:
-            raise ValueError(
-                f"supports must name {n + 1} supports (one per segment end); got "
-                f"{len(self.supports)}"
-            )
-        for s in self.supports:
-            if s not in SUPPORTS:
-                raise ValueError(f"supports entries must be one of {SUPPORTS}; got {s!r}")
-        if len(self.joints) != n - 1:
-            raise ValueError(
-                f"joints must name {n - 1} joints (one per inner segment end); got "
-                f"{len(self.joints)}"
-            )
-        for j in self.joints:
-            if j not in JOINTS:
-                raise ValueError(f"joints entries must be one of {JOINTS}; got {j!r}")
+        for name, kinds, allowed, count, where in (
+            ("supports", self.supports, SUPPORTS, n + 1, "segment end"),
+            ("joints", self.joints, JOINTS, n - 1, "inner segment end"),
+        ):
+            if len(kinds) != count:
+                raise ValueError(
+                    f"{name} must name {count} {name} (one per {where}); got {len(kinds)}"
+                )
+            for k in kinds:
+                if k not in allowed:
+                    raise ValueError(f"{name} entries must be one of {allowed}; got {k!r}")
         if "spring" in self.supports:
             if self.support_stiffness is None or self.support_stiffness.shape != (n + 1,):
                 shape = None if self.support_stiffness is None else self.support_stiffness.shape
