@@ -13,7 +13,7 @@ import scipy.linalg as sl
 import scipy.signal as ss
 
 # the continuous test systems (Q, R > 0, [[Q, N], [Nᵀ, R]] > 0) and comparisons of the CARE tests
-from test_control_lqr import _eig_match, _rel
+from test_control_lqr import _eig_match, _jvp_rel_error, _rel
 from test_control_lqr import _system as _continuous
 
 from maglev_jax.control import dare, discretize_lq, dlqr, dlqr_continuous_cost, lqr
@@ -253,15 +253,7 @@ def test_dlqr_gradient_matches_finite_differences():
 
 def test_dare_jvp_solves_linearised_riccati():
     """The Stein-equation JVP (the derivation in the module docstring) against central FD."""
-    A, B, Q, R, N = _system(4, 2, True, seed=11)
-    rng = np.random.default_rng(5)
-    dA, dB, dN = (rng.standard_normal(x.shape) for x in (A, B, N))
-    dQ, dR = (0.5 * (D + D.T) for D in (rng.standard_normal(Q.shape), rng.standard_normal(R.shape)))
-    S, dS = jax.jvp(dare, (A, B, Q, R, N), (dA, dB, dQ, dR, dN))
-    h = 1e-6
-    S_p = dare(A + h * dA, B + h * dB, Q + h * dQ, R + h * dR, N + h * dN)
-    S_m = dare(A - h * dA, B - h * dB, Q - h * dQ, R - h * dR, N - h * dN)
-    assert _rel(dS, (S_p - S_m) / (2 * h)) < 1e-6
+    assert _jvp_rel_error(dare, *_system(4, 2, True, seed=11)) < 1e-6
 
 
 @pytest.mark.parametrize("delay", [False, True])

@@ -98,17 +98,22 @@ def test_gradient_matches_finite_differences(n, m, with_n):
     np.testing.assert_allclose(grads[3], grads[3].T, atol=1e-12)
 
 
-def test_care_jvp_solves_linearised_riccati():
-    """jvp of care is the dS of the linearised residual: F(S + h dS; p + h dp) = O(h^2)."""
-    A, B, Q, R, N = _system(4, 2, True, seed=11)
+def _jvp_rel_error(solve, A, B, Q, R, N):
+    """Relative difference between jax.jvp of a Riccati solver and the central difference along
+    one random direction (symmetric dQ, dR)."""
     rng = np.random.default_rng(5)
     dA, dB, dN = (rng.standard_normal(x.shape) for x in (A, B, N))
     dQ, dR = (0.5 * (D + D.T) for D in (rng.standard_normal(Q.shape), rng.standard_normal(R.shape)))
-    S, dS = jax.jvp(care, (A, B, Q, R, N), (dA, dB, dQ, dR, dN))
+    S, dS = jax.jvp(solve, (A, B, Q, R, N), (dA, dB, dQ, dR, dN))
     h = 1e-6
-    S_p = care(A + h * dA, B + h * dB, Q + h * dQ, R + h * dR, N + h * dN)
-    S_m = care(A - h * dA, B - h * dB, Q - h * dQ, R - h * dR, N - h * dN)
-    assert _rel(dS, (S_p - S_m) / (2 * h)) < 1e-6
+    S_p = solve(A + h * dA, B + h * dB, Q + h * dQ, R + h * dR, N + h * dN)
+    S_m = solve(A - h * dA, B - h * dB, Q - h * dQ, R - h * dR, N - h * dN)
+    return _rel(dS, (S_p - S_m) / (2 * h))
+
+
+def test_care_jvp_solves_linearised_riccati():
+    """jvp of care is the dS of the linearised residual: F(S + h dS; p + h dp) = O(h^2)."""
+    assert _jvp_rel_error(care, *_system(4, 2, True, seed=11)) < 1e-6
 
 
 def test_jit_and_vmap_match_loop():
