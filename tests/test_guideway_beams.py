@@ -65,6 +65,36 @@ def test_stiff_beam_on_two_springs_heaves_and_pitches_as_a_rigid_body():
     np.testing.assert_allclose(m.omega, np.sqrt([2 * k / mass, 6 * k / mass]), rtol=1e-5)
 
 
+def test_rotational_springs_and_a_tip_mass_against_closed_forms():
+    """Stiff rotational springs on pins clamp the beam (β₁ℓ = 4.7300); a cantilever with a tip
+    mass M = μℓ: 1 + cos β cosh β + (M/μℓ) β (cos β sinh β − sin β cosh β) = 0 (Blevins,
+    Formulas for Natural Frequency and Mode Shape, Table 8-1)."""
+    from scipy.optimize import brentq
+
+    ell, EI, mu = 3.0, 1e7, 100.0
+    base = math.sqrt(EI / mu) / ell**2
+
+    def pinned_with(k_rot):
+        b = bm.Beam([ell], EI, mu, ("pin", "pin"), rotational_stiffness=[k_rot * EI / ell] * 2,
+                    elements_per_segment=80)  # fmt: skip
+        return float(bm.modes(b, 1).omega[0])
+
+    # 1e7 EI/ℓ: clamped to 1e-6 (the spring's own compliance shifts it by ~1e-6)
+    assert pinned_with(1e7) == pytest.approx(4.730040744862704**2 * base, rel=2e-6)
+    assert math.pi**2 * base < pinned_with(1.0) < pinned_with(10.0) < 4.7300407**2 * base
+
+    def eq(b):
+        return 1 + math.cos(b) * math.cosh(b) + b * (math.cos(b) * math.sinh(b)
+                                                      - math.sin(b) * math.cosh(b))  # fmt: skip
+
+    beta = brentq(eq, 0.5, 1.5)
+    tip = bm.Beam([ell], EI, mu, ("clamp", "free"), point_masses=[5.0, mu * ell],
+                  elements_per_segment=80)  # fmt: skip
+    m = bm.modes(tip, 1)
+    assert float(m.omega[0]) == pytest.approx(beta**2 * base, rel=1e-6)
+    assert float(m.total_mass) == pytest.approx(2 * mu * ell + 5.0)  # the clamped one counts
+
+
 def test_modes_converge_with_mesh_refinement():
     """The Hermite element's eigenvalue error falls as h⁴: each halving of the element size cuts
     the clamped beam's first-mode error by about 16."""

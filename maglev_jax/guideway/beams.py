@@ -25,6 +25,9 @@ segment ends, ``n + 1`` of them) carry the supports and joints:
 
 - ``supports[i]`` at boundary node i: ``"free"``, ``"pin"`` (w = 0), ``"clamp"`` (w = θ = 0) or
   ``"spring"`` (a vertical spring of ``support_stiffness[i]`` [N/m] to ground: a bearing);
+- ``rotational_stiffness[i]`` (optional) a rotational spring to ground at boundary node i
+  [N·m/rad] (partial fixity: a pin with a rotational spring lies between pinned and clamped),
+  ``point_masses[i]`` (optional) a lumped mass there [kg];
 - ``joints[i]`` at the inner boundary node i + 1: ``"rigid"`` (w and θ continuous) or
   ``"hinge"`` (w continuous, θ free on each side: a moment release, the knee of a segmented
   switch or the joint between two simply supported girders on one pier).
@@ -39,9 +42,10 @@ shapes (φᵀ M φ = I: modal mass 1 kg, the shape in m per √kg; the sign such
 node from the start that moves noticeably moves positively), the node positions, and per mode
 the participation factor Γ_j = φ_jᵀ M r and the effective-mass fraction Γ_j²/m_total for a
 uniform vertical translation r of every node, the supports included (base excitation; the
-fraction is of the beam's total mass Σ μ_s ℓ_s). A uniform simply supported beam gives
-8/(π² n²) for odd n and 0 for even n (the antisymmetric modes; Chopra, Dynamics of Structures,
-§16.9); summed over every mode of a free–free beam the fractions add up to 1. Shapes
+fraction is of the beam's total mass Σ μ_s ℓ_s plus any ``point_masses`` at the segment ends,
+which count in the total even where a support holds them still). A uniform simply supported
+beam gives 8/(π² n²) for odd n and 0 for even n (the antisymmetric modes; Chopra, Dynamics of
+Structures, §16.9); summed over every mode of a free–free beam the fractions add up to 1. Shapes
 between nodes: :func:`shape_at` (the Hermite interpolant, exact for the element's cubic).
 :func:`unit_amplitude` rescales shapes to max |Ψ| = 1, the normalisation of
 :class:`~maglev_jax.guideway.girders.ModalGirders`, with the modal masses that go with it.
@@ -64,6 +68,7 @@ __all__ = [
     "JOINTS",
     "modes",
     "shape_at",
+    "hermite",
     "unit_amplitude",
     "mass_matrix",
     "stiffness_matrix",
@@ -98,9 +103,18 @@ class Beam(ParamModule):
     support is ``"spring"`` (``None``: no springs)."""
     elements_per_segment: int = eqx.field(static=True, default=16)
     """Static structure, no units: finite elements per segment (≥ 1)."""
+    rotational_stiffness: jax.Array | None = None
+    """Rotational springs to ground at the segment ends [N·m/rad], shape (n + 1,) (``None``:
+    none): partial fixity of a support (0 pinned, ∞ clamped); at a hinge both sides' slopes get
+    one."""
+    point_masses: jax.Array | None = None
+    """Lumped masses at the segment ends [kg], shape (n + 1,) (``None``: none): equipment,
+    cross beams or support saddles. They add to the deflection's mass there and to the total
+    mass; at a pinned or clamped end they move with the support and do not participate."""
 
     def __init__(self, segment_lengths, EI, mass_per_length, supports, joints=None,
-                 support_stiffness=None, elements_per_segment=16):  # fmt: skip
+                 support_stiffness=None, elements_per_segment=16, point_masses=None,
+                 rotational_stiffness=None):  # fmt: skip
         self.segment_lengths = as_float(segment_lengths)
         n = int(np.size(self.segment_lengths))
         self.EI = as_float(EI) * jnp.ones(n) if np.ndim(EI) == 0 else as_float(EI)
@@ -110,6 +124,10 @@ class Beam(ParamModule):
         self.joints = tuple(joints) if joints is not None else ("rigid",) * max(n - 1, 0)
         self.support_stiffness = None if support_stiffness is None else as_float(support_stiffness)
         self.elements_per_segment = elements_per_segment
+        self.point_masses = None if point_masses is None else as_float(point_masses)
+        self.rotational_stiffness = (
+            None if rotational_stiffness is None else as_float(rotational_stiffness)
+        )
 
     def __check_init__(self):
         n = self.segment_lengths.size
@@ -145,6 +163,15 @@ class Beam(ParamModule):
                            unit="N/m")  # fmt: skip
         elif self.support_stiffness is not None:
             check_finite("support_stiffness", self.support_stiffness)
+        for name, unit in (("point_masses", "kg"), ("rotational_stiffness", "N·m/rad")):
+            v = getattr(self, name)
+            if v is None:
+                continue
+            if v.shape != (n + 1,):
+                raise ValueError(
+                    f"{name} must have shape ({n + 1},) (one per segment end); got {v.shape}"
+                )
+            check_positive(name, v, allow_zero=True, unit=unit)
         e = self.elements_per_segment
         if not isinstance(e, int | np.integer) or isinstance(e, bool) or e < 1:
             raise ValueError(f"elements_per_segment must be an int >= 1; got {e!r}")
@@ -176,7 +203,7 @@ class BeamModes(eqx.Module):
     effective_mass_fraction: jax.Array
     """Γ_j² / total mass [-], shape (n_modes,)."""
     total_mass: jax.Array
-    """Σ μ_s ℓ_s [kg]."""
+    """Σ μ_s ℓ_s plus the point masses [kg]."""
 
     @property
     def frequencies_hz(self) -> jax.Array:
@@ -247,6 +274,15 @@ def _assemble(beam: Beam, lay):
     M = jnp.zeros((n, n)).at[rows, cols].add(me.ravel())
     for i, dof in lay["springs"]:
         K = K.at[dof, dof].add(beam.support_stiffness[i])
+    if beam.rotational_stiffness is not None:
+        b = lay["boundary"]
+        th_l, th_r = lay["th_l"][b], lay["th_r"][b]
+        K = K.at[th_l, th_l].add(beam.rotational_stiffness)
+        hinge = th_r != th_l  # a hinge node: the right-hand slope gets its own spring
+        K = K.at[th_r, th_r].add(jnp.where(hinge, beam.rotational_stiffness, 0.0))
+    if beam.point_masses is not None:
+        ends = lay["w_dof"][lay["boundary"]]
+        M = M.at[ends, ends].add(beam.point_masses)
     return K, M
 
 
@@ -260,6 +296,11 @@ def mass_matrix(beam: Beam) -> jax.Array:
     """The assembled consistent mass matrix [kg, kg·m, kg·m²] over every dof (as
     :func:`stiffness_matrix`). Source: module docstring."""
     return _assemble(beam, _layout(beam))[1]
+
+
+def _total_mass(beam: Beam) -> jax.Array:
+    total = jnp.sum(beam.segment_lengths * beam.mass_per_length)
+    return total if beam.point_masses is None else total + jnp.sum(beam.point_masses)
 
 
 def modes(beam: Beam, n_modes: int | None = None) -> BeamModes:
@@ -292,7 +333,7 @@ def modes(beam: Beam, n_modes: int | None = None) -> BeamModes:
     # the base translation moves the constrained nodes too: φᵀ M r over every dof
     r = jnp.zeros(lay["n_dof"]).at[lay["w_dof"]].set(1.0)
     gamma = phi.T @ (M @ r)
-    total = jnp.sum(beam.segment_lengths * beam.mass_per_length)
+    total = _total_mass(beam)
     starts = jnp.concatenate([jnp.zeros(1), jnp.cumsum(beam.segment_lengths)])
     e = beam.elements_per_segment
     frac = np.arange(e) / e
@@ -310,14 +351,23 @@ def shape_at(m: BeamModes, x) -> jax.Array:
     ``x.shape + (n_modes,)`` [m/√kg]: the cubic Hermite interpolant of the element holding x,
     exact for the finite-element solution. Source: the element's shape functions (module
     docstring)."""
+    return hermite(m.node_x, m.w, m.theta_right, m.theta_left, x)
+
+
+def hermite(node_x, w, slope_right, slope_left, x) -> jax.Array:
+    """Cubic Hermite interpolation of node values ``w`` (n_nodes, k) [any unit u] with the slopes
+    ``slope_right`` (towards the next node) and ``slope_left`` (from the previous node)
+    (n_nodes, k) [u/m] at the ascending node positions ``node_x`` (n_nodes,) [m], evaluated at
+    ``x`` [m] (any shape, clipped to the nodes): shape ``x.shape + (k,)`` [u]. Source: the
+    Hermite beam element's shape functions (module docstring)."""
     x = as_float(x)
-    xs = m.node_x
+    xs = node_x
     i = jnp.clip(jnp.searchsorted(xs, x, side="right") - 1, 0, xs.size - 2)
     h = xs[i + 1] - xs[i]
     s = jnp.clip((x - xs[i]) / h, 0.0, 1.0)[..., None]
     n1, n2 = 1 - 3 * s**2 + 2 * s**3, h[..., None] * (s - 2 * s**2 + s**3)
     n3, n4 = 3 * s**2 - 2 * s**3, h[..., None] * (-(s**2) + s**3)
-    return n1 * m.w[i] + n2 * m.theta_right[i] + n3 * m.w[i + 1] + n4 * m.theta_left[i + 1]
+    return n1 * w[i] + n2 * slope_right[i] + n3 * w[i + 1] + n4 * slope_left[i + 1]
 
 
 def unit_amplitude(m: BeamModes) -> tuple[jax.Array, jax.Array]:

@@ -77,7 +77,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from maglev_jax._checks import as_float, check_choice, check_positive, is_concrete
+from maglev_jax._checks import as_float, check_choice, check_finite, check_positive, is_concrete
 from maglev_jax._params import ParamModule
 from maglev_jax.constants import STANDARD_GRAVITY
 
@@ -115,6 +115,10 @@ _CORRECTED_LONG_LATERAL_2ND = (1.3e8, 2.2e4)
 _LONG_LATERAL_2ND = ("as_printed", "corrected")
 
 
+def _optional_float(x):
+    return None if x is None else as_float(x)
+
+
 def _is_int(v) -> bool:
     return isinstance(v, int | np.integer) and not isinstance(v, bool)
 
@@ -147,7 +151,20 @@ class ModalGirders(ParamModule):
     direction: tuple[str, ...] = eqx.field(static=True, converter=tuple)
     """"vertical" or "lateral" for each mode (static structure)."""
     mode_number: tuple[int, ...] = eqx.field(static=True, converter=tuple)
-    """Half-wave number n >= 1 of each mode's shape sin(nπξ/ℓ) (static structure)."""
+    """Half-wave number n >= 1 of each mode's shape sin(nπξ/ℓ), or the mode's order in its
+    segment and direction for tabulated shapes (static structure)."""
+    shape_nodes: jax.Array | None = eqx.field(converter=_optional_float, default=None)
+    """Tabulated shapes (``None``: the sines): node positions from the mode's segment start [m],
+    shape (n_modes, n_nodes), ascending from 0 to the span (:meth:`from_beams`)."""
+    shape_values: jax.Array | None = eqx.field(converter=_optional_float, default=None)
+    """Tabulated shapes: unit-amplitude deflection at the nodes [-], shape (n_modes, n_nodes)."""
+    shape_slopes: jax.Array | None = eqx.field(converter=_optional_float, default=None)
+    """Tabulated shapes: slope of the unit-amplitude shape at the nodes [1/m], shape
+    (n_modes, n_nodes) (cubic Hermite interpolation between nodes)."""
+    end_ramp: jax.Array = eqx.field(converter=as_float, default=0.5)
+    """Length over which a tabulated shape whose segment end deflects (an end on a spring
+    support) falls linearly to zero beyond that end [m] (assumed 0.5 m: the rail joint bridges
+    the step over about a third of a magnet); sines are zero at both ends and ignore it."""
 
     def __check_init__(self):
         if self.segment_lengths.ndim != 1 or self.segment_lengths.shape[0] < 1:
@@ -185,6 +202,110 @@ class ModalGirders(ParamModule):
         check_positive("modal_mass", self.modal_mass, unit="kg")
         check_positive("modal_stiffness", self.modal_stiffness, unit="N/m")
         check_positive("modal_damping", self.modal_damping, allow_zero=True, unit="N·s/m")
+        check_positive("end_ramp", self.end_ramp, unit="m")
+        tables = (self.shape_nodes, self.shape_values, self.shape_slopes)
+        if any(t is not None for t in tables):
+            if any(t is None for t in tables):
+                raise ValueError(
+                    "shape_nodes, shape_values and shape_slopes must be given together (tabulated "
+                    "shapes) or not at all (sines)"
+                )
+            shape = self.shape_nodes.shape
+            if len(shape) != 2 or shape[0] != n_modes or shape[1] < 2:
+                raise ValueError(
+                    f"shape_nodes must have shape (n_modes, n_nodes) = ({n_modes}, >= 2); got "
+                    f"{shape}"
+                )
+            for name in ("shape_values", "shape_slopes"):
+                if getattr(self, name).shape != shape:
+                    raise ValueError(
+                        f"{name} must have the shape of shape_nodes {shape}; got "
+                        f"{getattr(self, name).shape}"
+                    )
+            check_finite("shape_values", self.shape_values)
+            check_finite("shape_slopes", self.shape_slopes)
+            if is_concrete((self.shape_nodes, self.segment_lengths)):
+                nodes = np.asarray(self.shape_nodes)
+                span = np.asarray(self.segment_lengths)[np.asarray(self.segment)]
+                if np.any(np.diff(nodes, axis=1) <= 0) or np.any(np.abs(nodes[:, 0]) > 1e-9):
+                    raise ValueError("shape_nodes must ascend from 0 (the segment start)")
+                if np.any(np.abs(nodes[:, -1] - span) > 1e-9 * np.maximum(span, 1.0)):
+                    raise ValueError(
+                        "shape_nodes must end at the mode's segment length; got ends "
+                        f"{nodes[:, -1].tolist()} for spans {span.tolist()} m"
+                    )
+
+    @property
+    def tabulated(self) -> bool:
+        """Whether the shapes are tabulated (:meth:`from_beams`) rather than sines [-]."""
+        return self.shape_values is not None
+
+    @classmethod
+    def from_beams(cls, segment_lengths, entries, *, damping_ratio=0.02,
+                   end_ramp=0.5) -> ModalGirders:  # fmt: skip
+        r"""Modal girders from finite-element beams (:mod:`maglev_jax.guideway.beams`), one beam
+        per segment and direction. ``entries``: a sequence of ``(segment, direction, beam,
+        n_keep)`` — segment index, "vertical"/"lateral", a :class:`~maglev_jax.guideway.beams.Beam`
+        spanning that segment (its length equal to ``segment_lengths[segment]`` [m], no hinges),
+        and how many of its lowest modes to keep. Each kept mode becomes a column with its shape
+        at unit amplitude (max |Ψ| = 1 at the nodes, :func:`~maglev_jax.guideway.beams.
+        unit_amplitude`), the modal mass m̂ that goes with it [kg], k̂ = m̂ω² [N/m] and
+        ĉ = 2ζ√(k̂m̂) [N·s/m] for the ``damping_ratio`` ζ [-] (scalar or one per kept mode in
+        entry order). Every beam must have the same number of nodes. Differentiable in the
+        beams' properties. Source: modal reduction of the beam model (docs/PAPERS.md §5,
+        eqs. 17–21 with the beam's shapes in place of the sines)."""
+        from . import beams as _beams
+
+        seg_l = as_float(segment_lengths)
+        cols = {k: [] for k in ("segment", "direction", "mode_number", "nodes", "values",
+                                "slopes", "mass", "omega")}  # fmt: skip
+        for j, entry in enumerate(entries):
+            seg, direction, beam, n_keep = entry
+            check_choice(f"entries[{j}] direction", direction, DIRECTIONS)
+            if not isinstance(beam, _beams.Beam):
+                raise TypeError(f"entries[{j}] must hold a beams.Beam; got {type(beam).__name__}")
+            if beam.joints and "hinge" in beam.joints:
+                raise ValueError(f"entries[{j}]: a beam with a hinge has no single slope per node")
+            if is_concrete((beam.segment_lengths, seg_l)):
+                if not _is_int(seg) or not 0 <= seg < seg_l.shape[0]:
+                    raise ValueError(f"entries[{j}] segment must be in [0, {seg_l.shape[0]}); "
+                                     f"got {seg!r}")  # fmt: skip
+                total = float(np.sum(np.asarray(beam.segment_lengths)))
+                if abs(total - float(seg_l[seg])) > 1e-9 * max(total, 1.0):
+                    raise ValueError(
+                        f"entries[{j}]: the beam spans {total:g} m but segment {seg} is "
+                        f"{float(seg_l[seg]):g} m"
+                    )
+            m = _beams.modes(beam, n_keep)
+            scale, mass = _beams.unit_amplitude(m)
+            for k in range(n_keep):
+                cols["segment"].append(seg)
+                cols["direction"].append(direction)
+                cols["mode_number"].append(k + 1)
+                cols["nodes"].append(m.node_x - m.node_x[0])
+                cols["values"].append(m.w[:, k] * scale[k])
+                cols["slopes"].append(m.theta_right[:, k] * scale[k])
+                cols["mass"].append(mass[k])
+                cols["omega"].append(m.omega[k])
+        sizes = {int(v.shape[0]) for v in cols["nodes"]}
+        if len(sizes) != 1:
+            raise ValueError(f"every beam must have the same number of nodes; got {sorted(sizes)}")
+        mass = jnp.stack(cols["mass"])
+        stiffness = mass * jnp.stack(cols["omega"]) ** 2
+        zeta = as_float(damping_ratio) * jnp.ones_like(mass)
+        return cls(
+            segment_lengths=seg_l,
+            modal_mass=mass,
+            modal_stiffness=stiffness,
+            modal_damping=2.0 * zeta * jnp.sqrt(stiffness * mass),
+            segment=tuple(cols["segment"]),
+            direction=tuple(cols["direction"]),
+            mode_number=tuple(cols["mode_number"]),
+            shape_nodes=jnp.stack(cols["nodes"]),
+            shape_values=jnp.stack(cols["values"]),
+            shape_slopes=jnp.stack(cols["slopes"]),
+            end_ramp=end_ramp,
+        )
 
     @classmethod
     def korea_switch(cls, *, long_lateral_2nd: str = "as_printed", **overrides) -> ModalGirders:
@@ -271,22 +392,44 @@ def mode_shapes(g: ModalGirders, x, direction: str) -> jax.Array:
     ``x.shape + (n_modes,)`` ((n_points, n_modes) for 1-d x).
 
     Column j is ``sin(n_j π (x − a_j)/ℓ_j)`` for ``a_j < x < a_j + ℓ_j`` and exactly 0 at and
-    beyond the supports, or everywhere if mode j has the other direction. ``x`` [m] is the
-    position along the switch from its entry; differentiable in x (and in the segment
-    lengths) inside the segments. Source: docs/PAPERS.md §5 (simply supported beam shapes, EMS
-    switch paper eqs. 17–18).
+    beyond the supports, or everywhere if mode j has the other direction. With tabulated shapes
+    (:meth:`ModalGirders.from_beams`) it is the beam's unit-amplitude shape inside the segment
+    (cubic Hermite between nodes) and, beyond an end that deflects (a spring support), a linear
+    ramp to zero over ``end_ramp``. ``x`` [m] is the position along the switch from its entry;
+    differentiable in x (and in the segment lengths) inside the segments. Source:
+    docs/PAPERS.md §5 (simply supported beam shapes, EMS switch paper eqs. 17–18), or the beam
+    model (:mod:`maglev_jax.guideway.beams`).
     """
     check_choice("direction", direction, DIRECTIONS)
     x = as_float(x)
     seg = np.asarray(g.segment)
     start = g.segment_starts()[seg]
     span = g.segment_lengths[seg]
-    n = jnp.asarray(np.asarray(g.mode_number, dtype=float), dtype=x.dtype)
     in_direction = jnp.asarray(np.asarray(g.direction) == direction)
     xi = x[..., None] - start
+    if g.tabulated:
+        return jnp.where(in_direction, _tabulated(g, xi, span), 0.0)
+    n = jnp.asarray(np.asarray(g.mode_number, dtype=float), dtype=x.dtype)
     inside = (xi > 0.0) & (xi < span) & in_direction
     # the where keeps exact zeros (sin(nπ) is ~1e-16 in floating point) and finite gradients
     return jnp.where(inside, jnp.sin(n * jnp.pi * jnp.clip(xi, 0.0, span) / span), 0.0)
+
+
+def _tabulated(g: ModalGirders, xi, span):
+    """Tabulated unit-amplitude shapes at the distances ``xi`` (..., n_modes) from each mode's
+    segment start [m]: Hermite inside the segment, a linear ramp to zero over ``end_ramp``
+    beyond an end that deflects."""
+    from .beams import hermite
+
+    def one(nodes, values, slopes, x):
+        return hermite(nodes, values[:, None], slopes[:, None], slopes[:, None], x)[..., 0]
+
+    inside = jax.vmap(one, in_axes=(0, 0, 0, -1), out_axes=-1)(
+        g.shape_nodes, g.shape_values, g.shape_slopes, xi
+    )
+    before = g.shape_values[:, 0] * jnp.clip(1.0 + xi / g.end_ramp, 0.0, 1.0)
+    after = g.shape_values[:, -1] * jnp.clip(1.0 - (xi - span) / g.end_ramp, 0.0, 1.0)
+    return jnp.where(xi < 0.0, before, jnp.where(xi > span, after, inside))
 
 
 @functools.partial(jax.jit, static_argnames=("direction",))
