@@ -14,6 +14,7 @@ import pytest
 
 from maglev_jax import drives
 from maglev_jax.constants import STANDARD_GRAVITY
+from maglev_jax.guideway import elastic as el
 from maglev_jax.guideway import girders as gi
 from maglev_jax.magnets import transrapid as mt
 from maglev_jax.models import transrapid_vertical as tv
@@ -230,3 +231,90 @@ def test_more_bearing_damping_lowers_pole_and_magnet_period_amplitudes(passes):
     for key in ("force_magnet_harmonic", "torque_magnet_harmonic", "heave_magnet_harmonic"):
         a = [float(x[key]) for x in amps]
         assert a[0] > a[1] > a[2] and a[0] > 1.5 * a[2], (key, a)
+
+
+# Elastic girders (issue 20, item 3) --------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def pe(p):
+    """The preset with elastic girders (25.6 Hz first bending mode, six modes per girder)."""
+    return p.replace(girders=el.ElasticGirders.transrapid(full_load=3 * p.nominal_magnet_force))
+
+
+@pytest.fixture(scope="module")
+def p_stiff(p):
+    """Elastic girders with EI = 1e13 N·m² and two modes: the rigid model's limit."""
+    g = el.ElasticGirders.transrapid(full_load=3 * p.nominal_magnet_force, EI=1e13, n_modes=2)
+    return p.replace(girders=g)
+
+
+def _static_outputs(q, x_c):
+    y = tv.static_state(q, x_c)
+    return y, tv.outputs(0.0, y, (q, drives.ConstantSpeed(1.0, start=x_c), None))
+
+
+def test_elastic_option_layout_and_outputs(pe):
+    names = tv.state_names(pe)
+    assert len(names) == 2 * (6 + 3 * 6) and names[6] == "q1_1" and names[-1] == "q3_6_dot"
+    y0 = tv.initial_state(pe, tv.crossing(pe, 27.0))
+    assert y0.shape == (len(names),)
+    o = tv.outputs(0.0, y0, (pe, tv.crossing(pe, 27.0), None))
+    assert set(o) == set(tv.OUTPUTS)
+    np.testing.assert_allclose(o["bearing_forces"], float(pe.girders.mass) * STANDARD_GRAVITY / 2)
+    np.testing.assert_allclose(tv.heave_frequency_hz(pe.girders), 25.57, atol=0.02)
+    assert tv.state_names(3)[6:8] == ("z_FW1", "beta1")  # the rigid default unchanged
+
+
+def test_stiff_elastic_girders_reproduce_the_rigid_bearing_forces(p, p_stiff):
+    """EI → ∞: the elastic option's static bearing forces, girder heave and pitch equal the
+    rigid model's (verified against quadrature above) within 0.2 %, with the train at three
+    positions, and the gap seen by the magnets too (within 0.5 %)."""
+    for x_c in (-20.0, 5.0, 13.95):
+        _, o_r = _static_outputs(p, x_c)
+        _, o_e = _static_outputs(p_stiff, x_c)
+        np.testing.assert_allclose(o_e["bearing_forces"], o_r["bearing_forces"], rtol=2e-3)
+        M0 = float(tv.reference_loads(p)[1])
+        np.testing.assert_allclose(o_e["foundation_torque"], o_r["foundation_torque"],
+                                   rtol=5e-3, atol=1e-3 * M0)  # fmt: skip
+        np.testing.assert_allclose(o_e["girder_heave"], o_r["girder_heave"], rtol=5e-3,
+                                   atol=1e-8)  # fmt: skip
+        np.testing.assert_allclose(o_e["gap_change"], o_r["gap_change"], rtol=5e-3, atol=1e-8)
+
+
+def test_elastic_statics_bearing_forces_and_bending(p, pe):
+    """Statically determinate girders: the elastic girders' static bearing forces (by the
+    mode-acceleration method: exact statics) equal the rigid ones within 1e-4 (the magnets see a
+    slightly different gap over the bent girders); the mid-span deflects more than the bearings
+    (bending) and the static equilibrium is exact."""
+    x_c = 13.95
+    y, o_e = _static_outputs(pe, x_c)
+    _, o_r = _static_outputs(p, x_c)
+    assert np.max(np.abs(np.asarray(tv._rhs(pe, x_c, 0.0, y))[24:])) < 1e-6
+    np.testing.assert_allclose(o_e["bearing_forces"], o_r["bearing_forces"], rtol=1e-4)
+    wb = np.asarray(o_e["bearing_deflection"])
+    mid = np.asarray(o_e["girder_heave"])
+    assert np.all(mid < wb.mean(axis=1) - 5e-6)  # bending adds more than 5 µm at mid-span
+    np.testing.assert_allclose(o_e["bearing_deflection"], o_r["bearing_deflection"], rtol=1e-4)
+
+
+@pytest.mark.slow  # about 15 s alone: two compiled passes
+def test_stiff_elastic_pass_matches_the_rigid_pass(p, p_stiff):
+    """A whole pass at 100 km/h: foundation force and torque of the stiff elastic option against
+    the rigid model's (time series within 0.3 % of F0 and 3 % of M0, pole-band amplitudes within
+    5 %)."""
+    v = 100 / 3.6
+
+    def one(q):
+        tr = tv.run(q, tv.crossing(q, v), n_save=2048, settle=0.3, throw=False)
+        return tr, tv.vibration_amplitudes(q, tr, v)
+
+    (tr_r, a_r), (tr_e, a_e) = jax.jit(one)(p), jax.jit(one)(p_stiff)
+    assert bool(tr_r.ok) and bool(tr_e.ok)
+    F0, M0 = (float(x) for x in tv.reference_loads(p))
+    fr, fe = (np.asarray(t.outputs["foundation_force"]) for t in (tr_r, tr_e))
+    assert np.max(np.abs(fe - fr)) < 3e-3 * F0
+    mr, me = (np.asarray(t.outputs["foundation_torque"]) for t in (tr_r, tr_e))
+    assert np.max(np.abs(me - mr)) < 3e-2 * M0
+    for key in ("force_pole", "torque_pole", "force_magnet"):
+        np.testing.assert_allclose(a_e[key], a_r[key], rtol=5e-2)

@@ -16,11 +16,16 @@ Bodies and dofs (paper §2.2, eqs. 1–2)
 - End sections (0 dofs): seven magnets each, continuing the magnet pitch ahead of and behind
   the middle section (23 magnets in all), each a nominal load.
 - Girders: :class:`maglev_jax.guideway.girders.RigidGirders` (heave z and pitch β each, on a
-  spring–damper bearing at each end); fixed guideway before joint 0 and after the last joint.
+  spring–damper bearing at each end; the default), or
+  :class:`maglev_jax.guideway.elastic.ElasticGirders` (the same girders and bearings with their
+  bending: ``n_modes`` modal coordinates q each, the first mode at 25.6 Hz; docs/PAPERS.md §3:
+  the real girder's first bending mode lies near 20–30 Hz; docs/transrapid-elastic-girders.md);
+  fixed guideway before joint 0 and after the last joint.
 
-State ``y`` (flat, 2·(6 + 2n)): positions ``[z_SG1..4, z_WK, δ, z_1, β_1, …, z_n, β_n]`` then their
+State ``y`` (flat, 2·(6 + n·n_g), n_g = 2 rigid or ``n_modes`` elastic): positions
+``[z_SG1..4, z_WK, δ, z_1, β_1, …, z_n, β_n]`` (elastic: ``q_1,1 … q_1,n_g, q_2,1, …``) then their
 rates (:func:`state_names`), all deviations from the static equilibrium of the
-unloaded guideway and the levitated vehicle (z up [m], angles [rad]).
+unloaded guideway and the levitated vehicle (z up [m], angles [rad], modal coordinates [√kg·m]).
 
 Magnet force (paper eq. 3, §2.2.4, §4.3)
 ----------------------------------------
@@ -36,7 +41,12 @@ force-weighted mean ``w̄_i = Σ_g [φ_ig z_g + (φ_ig (x_i − x_cg) + μ_ig) �
 force on girder g, ``F_i φ_ig``, is the generalized force of ``T_i F_i`` through w̄: the
 coupling is energy-consistent), and ``ẇ̄`` the surface velocity under the moving magnet
 (girder rates plus the convective ``v β_g``). The load on girder g is ``Σ_i F_i φ_ig``, its
-moment about the girder centre ``Σ_i F_i (φ_ig (x_i − x_cg) + μ_ig)``.
+moment about the girder centre ``Σ_i F_i (φ_ig (x_i − x_cg) + μ_ig)``. Elastic girders: the part
+``F_i φ_ig`` acts as two halves at ``x̄ ± σ`` about its centroid ``x̄ = x_i + μ_ig/φ_ig``
+(σ = φ_ig σ₀, σ₀ the magnet line load's standard deviation) on the mode shapes Ψ: the same
+force-weighted mean ``w̄_i = Σ_g P_ig q_g / T_i``, rate ``Σ_g [P_ig q̇_g + v P'_ig q_g] / T_i``,
+which for the rigid shapes (1 and x − x_c) is the rigid model's coupling exactly
+(:func:`maglev_jax.guideway.elastic.modal_loads`).
 
 Values (paper / docs/PAPERS.md §3 or assumed; the paper gives no masses or inertias)
 -------------------------------------------------------------------------------
@@ -81,6 +91,7 @@ from .. import drives
 from .._checks import as_float, check_positive, is_concrete
 from .._params import ParamModule
 from ..constants import STANDARD_GRAVITY
+from ..guideway import elastic as el
 from ..guideway import girders as gi
 from ..magnets import transrapid as mt
 from ..simulate import simulate
@@ -101,14 +112,15 @@ __all__ = [
     "reference_loads",
     "band_rms",
     "vibration_amplitudes",
+    "heave_frequency_hz",
 ]
 
 #: The model contract (docs/contract.md).
 KIND = "time_domain"
 #: Keys of :func:`outputs`.
-OUTPUTS = ("foundation_force", "foundation_torque", "bearing_forces", "girder_heave",
-           "girder_pitch", "girder_load", "girder_moment", "magnet_force", "gap_change",
-           "chassis_heave", "carbody_heave", "carbody_pitch", "position")  # fmt: skip
+OUTPUTS = ("foundation_force", "foundation_torque", "bearing_forces", "bearing_deflection",
+           "girder_heave", "girder_pitch", "girder_load", "girder_moment", "magnet_force",
+           "gap_change", "chassis_heave", "carbody_heave", "carbody_pitch", "position")  # fmt: skip
 N_FRONT_END = 7
 N_MIDDLE = 9
 N_REAR_END = 7
@@ -130,15 +142,29 @@ for _k in range(N_CHASSIS):
 _JTJ_EIG, _JTJ_VEC = np.linalg.eigh(_J.T @ _J)
 
 
+def _elastic(g) -> bool:
+    return isinstance(g, el.ElasticGirders)
+
+
+def _girder_dofs(g) -> int:
+    """Degrees of freedom per girder: heave and pitch (rigid) or the modes kept (elastic)."""
+    return g.n_modes if _elastic(g) else 2
+
+
 def state_names(params=3) -> tuple[str, ...]:
     r"""Names of the state entries for the girders of ``params`` (a :class:`Params`, or the
-    number of girders, default 3): positions ``z_SG1..4, z_WK`` [m],
-    ``delta`` [rad], ``z_FW1, beta1, …`` [m, rad], then the rates ``…_dot`` [m/s, rad/s]. Source:
+    number of rigid girders, default 3): positions ``z_SG1..4, z_WK`` [m],
+    ``delta`` [rad], ``z_FW1, beta1, …`` [m, rad] (elastic girders: ``q1_1, …, q1_n, q2_1, …``
+    [√kg·m], girder then mode), then the rates ``…_dot`` [m/s, rad/s]. Source:
     paper eqs. 1–2 (y_FZ, y_FW)."""
-    n_girders = params if isinstance(params, int) else params.girders.n_girders
+    g = None if isinstance(params, int) else params.girders
+    n_girders = params if g is None else g.n_girders
     pos = ["z_SG1", "z_SG2", "z_SG3", "z_SG4", "z_WK", "delta"]
-    for g in range(1, n_girders + 1):
-        pos += [f"z_FW{g}", f"beta{g}"]
+    for i in range(1, n_girders + 1):
+        if g is not None and _elastic(g):
+            pos += [f"q{i}_{j}" for j in range(1, g.n_modes + 1)]
+        else:
+            pos += [f"z_FW{i}", f"beta{i}"]
     return tuple(pos) + tuple(f"{n}_dot" for n in pos)
 
 
@@ -163,8 +189,9 @@ class Params(ParamModule):
     tables: mt.ForceTables
     """Force/torque tables of one magnet (:func:`maglev_jax.magnets.transrapid.build_tables`),
     factors [-] and moment arms [m]."""
-    girders: gi.RigidGirders
-    """The dynamic girders on their bearings (lengths [m], mass [kg], bearings [N/m, N·s/m])."""
+    girders: gi.RigidGirders | el.ElasticGirders
+    """The dynamic girders on their bearings (lengths [m], mass [kg], bearings [N/m, N·s/m]):
+    rigid (default) or elastic (``ElasticGirders.transrapid()``)."""
     m_carbody: jax.Array = eqx.field(converter=as_float)
     """Car body mass of the middle section [kg] (assumed: 42 t)."""
     I_carbody: jax.Array = eqx.field(converter=as_float)
@@ -269,26 +296,51 @@ def _kinematic_shares(p: Params, x_centre):
     mu = B[:, :-1] - B[:, 1:]
     arm = phi * (x_i[:, None] - g.centres()[None, :]) + mu
     T = mt.total_factor(p.tables, x_i)
-    return x_i, T, phi, arm
+    return x_i, T, phi, arm, mu
+
+
+def _load_spread(tables: mt.ForceTables) -> jax.Array:
+    """Standard deviation σ₀ [m] of one magnet's line load about its centre, from the first-moment
+    table R₀(s) = ∫_{−s}^∞ q₀ξ dξ: σ₀² = −∫ s dR₀ (trapezoidal on the table grid)."""
+    s = tables.s0 + tables.ds * jnp.arange(tables.values.shape[0])
+    r0 = tables.values[:, 3]
+    s_mid = 0.5 * (s[1:] + s[:-1])
+    return jnp.sqrt(-jnp.sum(s_mid * jnp.diff(r0)))
+
+
+def _n_pos(p: Params) -> int:
+    return N_VEHICLE_DOFS + p.girders.n_girders * _girder_dofs(p.girders)
 
 
 def _unpack(p: Params, y):
-    n = p.girders.n_girders
-    npos = N_VEHICLE_DOFS + 2 * n
+    """Positions, rates and the girder blocks (n_girders, dofs) of positions and rates."""
+    g = p.girders
+    npos = _n_pos(p)
     pos, vel = y[:npos], y[npos:]
-    return pos, vel, pos[N_VEHICLE_DOFS::2], pos[N_VEHICLE_DOFS + 1 :: 2], vel
+    shape = (g.n_girders, _girder_dofs(g))
+    return pos, vel, pos[N_VEHICLE_DOFS:].reshape(shape), vel[N_VEHICLE_DOFS:].reshape(shape)
 
 
 def _forces(p: Params, x_centre, speed, y):
     """Everything the vector field and the outputs need."""
-    pos, vel, z_g, b_g = _unpack(p, y)[:4]
-    zd_g, bd_g = vel[N_VEHICLE_DOFS::2], vel[N_VEHICLE_DOFS + 1 :: 2]
-    x_i, T, phi, arm = _kinematic_shares(p, x_centre)
+    pos, vel, G, Gd = _unpack(p, y)
+    x_i, T, phi, arm, mu = _kinematic_shares(p, x_centre)
     J = jnp.asarray(_J)
     z_sg, zd_sg = pos[:N_CHASSIS], vel[:N_CHASSIS]
     T_mid, phi_mid, arm_mid = T[_MIDDLE], phi[_MIDDLE], arm[_MIDDLE]
-    w_bar = (phi_mid @ z_g + arm_mid @ b_g) / T_mid
-    w_bar_dot = (phi_mid @ (zd_g + speed * b_g) + arm_mid @ bd_g) / T_mid
+    if _elastic(p.girders):
+        spread = jnp.abs(phi) * _load_spread(p.tables)
+        x_b = jnp.broadcast_to(x_i[:, None], phi.shape)
+        P, dP = el.modal_loads(p.girders, x_b, phi, mu, spread)
+        P_mid, dP_mid = P[_MIDDLE], dP[_MIDDLE]
+        w_bar = jnp.einsum("igj,gj->i", P_mid, G) / T_mid
+        w_bar_dot = (jnp.einsum("igj,gj->i", P_mid, Gd)
+                     + speed * jnp.einsum("igj,gj->i", dP_mid, G)) / T_mid  # fmt: skip
+        z_g = b_g = zd_g = bd_g = None
+    else:
+        z_g, b_g, zd_g, bd_g = G[:, 0], G[:, 1], Gd[:, 0], Gd[:, 1]
+        w_bar = (phi_mid @ z_g + arm_mid @ b_g) / T_mid
+        w_bar_dot = (phi_mid @ (zd_g + speed * b_g) + arm_mid @ bd_g) / T_mid
     gap_change = w_bar - J @ z_sg
     gap_rate = w_bar_dot - J @ zd_sg
     f_bar = p.nominal_magnet_force
@@ -297,7 +349,11 @@ def _forces(p: Params, x_centre, speed, y):
     base = jnp.concatenate([end, base_mid, end])  # (23,) before the position factor
     load = base @ phi  # downward load on each girder
     moment = base @ arm
+    modal = -jnp.einsum("i,igj->gj", base, P) if _elastic(p.girders) else None
     return {
+        "G": G,
+        "Gd": Gd,
+        "modal_force": modal,
         "x_i": x_i,
         "T": T,
         "base_mid": base_mid,
@@ -315,6 +371,7 @@ def _forces(p: Params, x_centre, speed, y):
 def _rhs(p: Params, x_centre, speed, y):
     pos, vel = _unpack(p, y)[:2]
     f = _forces(p, x_centre, speed, y)
+    g = p.girders
     J = jnp.asarray(_J)
     # air springs at the chassis positions (upward on the car body)
     x_k = p.tables.length * jnp.asarray(CHASSIS_OFFSETS)
@@ -328,10 +385,13 @@ def _rhs(p: Params, x_centre, speed, y):
     acc_sg = V @ ((V.T @ q_sg) / (p.m_chassis + p.m_magnet * lam))
     acc_wk = jnp.sum(air) / p.m_carbody
     acc_delta = jnp.sum(x_k * air) / p.I_carbody
-    zdd, bdd = gi.rigid_accelerations(
-        p.girders, f["z_g"], f["b_g"], f["zd_g"], f["bd_g"], f["load"], f["moment"]
-    )
-    acc_g = jnp.stack([zdd, bdd], axis=1).reshape(-1)
+    if _elastic(g):
+        acc_g = el.accelerations(g, f["G"], f["Gd"], f["modal_force"]).reshape(-1)
+    else:
+        zdd, bdd = gi.rigid_accelerations(
+            g, f["z_g"], f["b_g"], f["zd_g"], f["bd_g"], f["load"], f["moment"]
+        )
+        acc_g = jnp.stack([zdd, bdd], axis=1).reshape(-1)
     acc = jnp.concatenate([acc_sg, jnp.stack([acc_wk, acc_delta]), acc_g])
     return jnp.concatenate([vel, acc])
 
@@ -341,30 +401,47 @@ def vector_field(t, y, args):
     at time ``t`` [s]; ``args = drives.Args(params, drive, None)`` (a 3-tuple is converted;
     else ``TypeError``), ``drive`` a ``drives.ConstantSpeed`` whose ``start`` is the middle
     section's centre at t = 0 (the paper's constant speed: a ``TakeOff`` is refused). Source:
-    paper eqs. 3, 13–14 (Newton–Euler of the middle section, rigid girders), docs/PAPERS.md §3."""
+    paper eqs. 3, 13–14 (Newton–Euler of the middle section, rigid girders; elastic girders by
+    mode superposition), docs/PAPERS.md §3."""
     p, drive, _ = _args(args)
     return _rhs(p, drive.position(t), drive.speed, y)
 
 
 def outputs(t, y, args) -> dict:
     r"""Named outputs at time ``t`` [s]: ``foundation_force`` [N] and ``foundation_torque``
-    [N·m] (n−1 internal foundations), ``bearing_forces`` [N] (n, 2), ``girder_heave`` [m],
-    ``girder_pitch`` [rad], ``girder_load`` [N] and ``girder_moment`` [N·m] (n,), ``magnet_force``
+    [N·m] (n−1 internal foundations), ``bearing_forces`` [N] and ``bearing_deflection`` [m]
+    (upward, n × 2: rear, front; elastic girders: by the mode-acceleration method,
+    :func:`maglev_jax.guideway.elastic.bearing_forces_mode_acceleration`), ``girder_heave`` [m]
+    and ``girder_pitch`` [rad] (the girder
+    centre's displacement and slope: z and β of a rigid girder; with bending for an elastic
+    one), ``girder_load`` [N] and ``girder_moment`` [N·m] (n,), ``magnet_force``
     [N] and ``gap_change`` [m] of the nine middle magnets, ``chassis_heave`` [m] (4,),
     ``carbody_heave`` [m], ``carbody_pitch`` [rad], ``position`` [m] (middle-section centre).
     ``args`` as :func:`vector_field`. Source: paper §2.2.3, §4.4 (docs/PAPERS.md §3)."""
     p, drive, _ = _args(args)
     x_c = drive.position(t)
     f = _forces(p, x_c, drive.speed, y)
-    pos = y[: N_VEHICLE_DOFS + 2 * p.girders.n_girders]
-    fb = gi.rigid_bearing_forces(p.girders, f["z_g"], f["b_g"], f["zd_g"], f["bd_g"])
-    force, torque = gi.foundation_loads(p.girders, fb)
+    g = p.girders
+    pos = y[: _n_pos(p)]
+    if _elastic(g):
+        fb = el.bearing_forces_mode_acceleration(g, f["G"], f["Gd"], f["modal_force"],
+                                                 f["load"], f["moment"])  # fmt: skip
+        wb = (0.5 * g.mass * g.gravity - fb - g.bearing_damping
+              * el.bearing_deflections(g, f["Gd"])) / g.bearing_stiffness  # fmt: skip
+        psi, dpsi = el.shapes(g, 0.5 * g.length)
+        heave, pitch = f["G"] @ psi, f["G"] @ dpsi
+    else:
+        fb = gi.rigid_bearing_forces(g, f["z_g"], f["b_g"], f["zd_g"], f["bd_g"])
+        wb = gi.rigid_bearing_deflections(g, f["z_g"], f["b_g"])
+        heave, pitch = f["z_g"], f["b_g"]
+    force, torque = gi.foundation_loads(g, fb)  # uses length and bearing_offset only
     return {
         "foundation_force": force,
         "foundation_torque": torque,
         "bearing_forces": fb,
-        "girder_heave": f["z_g"],
-        "girder_pitch": f["b_g"],
+        "bearing_deflection": wb,
+        "girder_heave": heave,
+        "girder_pitch": pitch,
         "girder_load": f["load"],
         "girder_moment": f["moment"],
         "magnet_force": f["magnet_force"],
@@ -378,12 +455,12 @@ def outputs(t, y, args) -> dict:
 
 def initial_state(params: Params, drive, excitation=None) -> jax.Array:
     r"""The static equilibrium of the unloaded guideway and the levitated vehicle: zeros
-    [m, rad, m/s, rad/s], shape (2·(6 + 2n),), whatever the drive (the train starts off the
-    dynamic girders: :func:`crossing`, :func:`pass_span`). Source: the coordinates' definition
-    (paper §3.3)."""
+    [m, rad, m/s, rad/s], shape (2·(6 + n·n_g),) (module docstring), whatever the drive (the
+    train starts off the dynamic girders: :func:`crossing`, :func:`pass_span`). Source: the
+    coordinates' definition (paper §3.3)."""
     p = params
     _args((p, drive, excitation))
-    return jnp.zeros(2 * (N_VEHICLE_DOFS + 2 * p.girders.n_girders))
+    return jnp.zeros(2 * _n_pos(p))
 
 
 @jax.jit
@@ -392,7 +469,7 @@ def static_state(p: Params, x_centre) -> jax.Array:
     at ``x_centre`` [m]: the vector field is affine in the state at a fixed position, so the
     positions solve K q = f (its Jacobian by ``jax.jacfwd``). Source: paper eq. 14 with
     η̈ = η̇ = 0."""
-    n = N_VEHICLE_DOFS + 2 * p.girders.n_girders
+    n = _n_pos(p)
 
     def acc(q):
         return _rhs(p, x_centre, 0.0, jnp.concatenate([q, jnp.zeros(n)]))[n:]
@@ -423,22 +500,25 @@ def crossing(p: Params, speed) -> drives.ConstantSpeed:
     return drives.ConstantSpeed(speed, start=pass_span(p)[0])
 
 
-def run(params: Params, drive, excitation=None, *, t1=None, n_save: int = 4096, settle=0.3,
+def run(params: Params, drive, excitation=None, *, t1=None, n_save: int = 4096, settle=None,
         **simulate_kwargs):  # fmt: skip
     r"""Simulate the train along ``drive`` (a ``ConstantSpeed`` at v > 0; :func:`crossing`
     gives one full pass) from :func:`initial_state` to ``t1`` [s]. ``t1=None``: until the
     rear magnet has left the last girder (the end of :func:`pass_span`), followed by
-    ``settle`` [s] more (the last girder's free vibration decays: 0.3 s is six heave time
-    constants 1/(ζω) at 5 % damping). Saved at ``n_save`` equally spaced times; returns a
-    :class:`~maglev_jax.simulate.Trajectory` with :func:`outputs`. Explicit Tsit5 with the PID
-    controller (rtol 1e-6, atol 1e-12 by default: the state is µm-sized; keyword arguments go to
-    :func:`~maglev_jax.simulate.simulate`; ``drive.jump_times``, none at constant speed, to
-    ``jump_ts``). ``vmap``-able over the speed and the parameters. Source: paper §4.4, §5 (one
-    transfer of the train)."""
+    ``settle`` [s] more (the last girder's free vibration decays; ``None``: 0.3 s for rigid
+    girders, six heave time constants 1/(ζω) at 5 % damping, and 1.0 s for elastic ones, three
+    time constants of the Transrapid preset's first mode, 25.6 Hz at 2 %). Saved at ``n_save``
+    equally spaced times; returns a :class:`~maglev_jax.simulate.Trajectory` with
+    :func:`outputs`. Explicit Tsit5 with the PID controller (rtol 1e-6, atol 1e-12 by default:
+    the state is µm-sized; keyword arguments go to :func:`~maglev_jax.simulate.simulate`;
+    ``drive.jump_times``, none at constant speed, to ``jump_ts``). ``vmap``-able over the speed
+    and the parameters. Source: paper §4.4, §5 (one transfer of the train)."""
     p = params
     args = _args((p, drive, excitation))
     check_positive("drive.speed", drive.speed, unit="m/s")  # skipped for traced speeds (vmap)
     if t1 is None:
+        if settle is None:
+            settle = 1.0 if _elastic(p.girders) else 0.3
         check_positive("settle", settle, allow_zero=True, unit="s")
         t1 = (pass_span(p)[1] - drive.start) / drive.speed + settle
     kw = dict(rtol=1e-6, atol=1e-12, max_steps=200_000)
@@ -479,7 +559,8 @@ def vibration_amplitudes(p: Params, traj, speed, *, band: float = 0.1, foundatio
     r"""Band RMS amplitudes (:func:`band_rms`) of a pass ``traj`` (from :func:`run` at
     ``speed`` [m/s]) at the magnet period (λ = L, band ±``band`` [-] relative around v/λ), the
     pole period (λ = τ_p, same band) and the magnet period's harmonic nearest the girders' heave
-    eigenfrequency (n·v/L with n = round(f_heave·L/v), band (n ± ½)·v/L): ``force_*`` [N] and
+    eigenfrequency (n·v/L with n = round(f_heave·L/v), f_heave = :func:`heave_frequency_hz`,
+    25.6 Hz for the elastic preset, band (n ± ½)·v/L): ``force_*`` [N] and
     ``torque_*`` [N·m] of internal foundation ``foundation``, ``pitch_*`` [rad] and ``heave_*``
     [m] of the middle girder. Returns a dict with keys ``{force, torque, pitch, heave}_{magnet,
     pole, magnet_harmonic}``. The magnet period's fundamental (7–11 Hz at 80–120 km/h) reaches
@@ -501,7 +582,17 @@ def vibration_amplitudes(p: Params, traj, speed, *, band: float = 0.1, foundatio
         for name, x in signals.items():
             out[f"{name}_{period}"] = band_rms(x, fs, (1 - band) * f0, (1 + band) * f0)
     f_m = speed / p.tables.length
-    n = jnp.maximum(jnp.round(gi.rigid_natural_frequencies_hz(p.girders)[0] / f_m), 1.0)
+    n = jnp.maximum(jnp.round(heave_frequency_hz(p.girders) / f_m), 1.0)
     for name, x in signals.items():
         out[f"{name}_magnet_harmonic"] = band_rms(x, fs, (n - 0.5) * f_m, (n + 0.5) * f_m)
     return out
+
+
+def heave_frequency_hz(girders) -> jax.Array:
+    r"""The girders' heave eigenfrequency [Hz]: √(2k/m)/2π of rigid girders, or the frequency
+    of the elastic girder's mode with the largest effective mass (its first bending mode for the
+    Transrapid preset, :func:`maglev_jax.guideway.elastic.heave_mode`). Source: docs/PAPERS.md
+    §3 (63 Hz rigid; 20–30 Hz bending)."""
+    if _elastic(girders):
+        return el.natural_frequencies_hz(girders)[el.heave_mode(girders)]
+    return gi.rigid_natural_frequencies_hz(girders)[0]
