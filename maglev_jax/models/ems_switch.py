@@ -14,24 +14,38 @@ Bodies and dofs (our reduction; the paper's bogie has 31 dofs)
 - Four magnets per bogie, a front and a rear one on each side (the Table 4 magnet: F0 =
   16.8 kN at 24 A, 8 mm; a quarter of a bogie's share of the vehicle is 16.9 kN, so the
   nominal current is 24.1 A), all on one current i and one gap controller per bogie
-  (``control.ems``). The front and rear magnets sit at x = ±``magnet_half_spacing`` (0.65 m)
-  from the bogie centre; each point carries the left and right magnet (the two sides see the
-  same gap: no bogie roll), 2·:func:`maglev_jax.magnets.ems.force` at its own vertical gap,
+  (``control.ems``; ``loops="bogie"``, the default), or one current and controller per magnet
+  point (``loops="magnet"``: the front and rear magnet pairs of a bogie each on their own loop,
+  each measuring its own gap). The front and rear magnets sit at x = ±``magnet_half_spacing``
+  (0.65 m) from the bogie centre; each point carries the left and right magnet (the two sides
+  see the same gap: no bogie roll), 2·:func:`maglev_jax.magnets.ems.force` at its own vertical gap,
   split into vertical and lateral parts (:func:`~maglev_jax.magnets.ems.split`) by its own
   lateral offset.
 - The lateral restoring force is eq. 11's, with the pole width w_m calibrated to the paper's
-  measured lateral gaps (``CALIBRATED_POLE_WIDTH`` = 10 mm); with it eq. 10's vertical
-  fringing factor 1 + 2z0/(π w_m) = 1.51 lowers the current that carries the bogie from the
-  Table 4 24 A to 19.6 A (:attr:`Params.nominal_current`).
+  measured lateral gaps in the crossings (``CALIBRATED_POLE_WIDTH`` = 10 mm). No other number
+  fixes it: the geometric reading of Table 4 (pole area over magnet length, 30 mm,
+  :meth:`EMSMagnetParams.korea_urban <maglev_jax.magnets.ems.EMSMagnetParams.korea_urban>`)
+  gives crossings with 2.5 × the measured lateral gaps, and the standing case's lateral gap
+  swing hardly depends on it (3.85 mm at 10 mm, 3.66 mm at 30 mm).
+- Operating point (``operating_point``): ``"table4"`` (default) reads Table 4's force constant
+  as the vertical force at the nominal gap, i.e. eq. 10's factors are taken relative to their
+  value 1 + 2z0/(π w_m) at (z0, Δy = 0), so that 24.1 A carries the bogie, as Table 4 says;
+  ``"fringe"`` applies eq. 10 to Table 4's attraction as printed, and the fringing then lowers
+  the carrying current (19.6 A at w_m = 10 mm). The ratio of lateral to vertical force, and so
+  the lateral stiffness per newton carried, is the same in both.
 - Air springs at the four bogie corners (±1.0 m, ±1.0 m; assumed), between bogie and cabin,
   vertical and lateral spring–dampers. Table 3 (air-spring data) is missing: k_z = 6.4e4 N/m
   (cabin bounce ≈ 1.2 Hz), k_y = 3.0e4 N/m, c_z = 2.5e3, c_y = 1.7e3 N·s/m per spring
   (ζ ≈ 0.15; assumed). The cabin CG is ``cabin_height`` = 1.0 m above the spring plane.
 - The switch: :class:`maglev_jax.guideway.geometry.SegmentedSwitch` (4.2, 4.2, 17.5 m, 2.3°
   knees) for the rails' lateral line and :class:`maglev_jax.guideway.girders.ModalGirders`
-  (Tables 5–6) for their elastic deflection, loaded by every magnet point through the mode
-  shapes (vertical loads downward-positive, lateral loads along +y). The long span's 2nd
-  lateral mode uses the ``"corrected"`` Table 6 reading (38.8 Hz, as Table 5's 39.4 Hz).
+  for their elastic deflection, loaded by every magnet point through the mode shapes
+  (vertical loads downward-positive, lateral loads along +y). Default: the eight modes of the
+  segment beams of :mod:`maglev_jax.guideway.switch_girders`, calibrated to Table 5's
+  frequencies and participations (the long span's 2nd modes are asymmetric, so a shaker at
+  mid-span excites them); ``girders=ModalGirders.korea_switch(long_lateral_2nd="corrected")``
+  is the earlier sine-shape model with Table 6's masses (its 2nd modes have a node at
+  mid-span).
 
 Gaps and signs
 --------------
@@ -43,8 +57,8 @@ girder deflection. The "lateral gap change" of the paper (the clearance between 
 frame and rail, contact at 13.5 mm) is |Δy| at the bogie ends.
 
 State (a dict pytree): ``bogie`` (8, 6) = (y, ψ, z, ẏ, ψ̇, ż); ``cabin`` (2, 8) = (y, z, φ, ψ
-and rates); ``current`` (8,) [A]; ``ctrl`` (8, n_c) controller states; ``q``, ``qdot`` modal
-coordinates of the switch.
+and rates); ``current`` (n_l,) [A]; ``ctrl`` (n_l, n_c) controller states, n_l = 8 loops (per
+bogie) or 16 (per magnet point); ``q``, ``qdot`` modal coordinates of the switch.
 
 Arguments (the model contract, docs/contract.md): ``args = drives.Args(params, drive,
 excitation)``. ``drive`` is a :class:`maglev_jax.drives.ConstantSpeed` (the paper's case 2
@@ -64,11 +78,11 @@ import jax.numpy as jnp
 import numpy as np
 
 from .. import drives, lti
-from .._checks import as_float, check_finite, check_positive, is_concrete
+from .._checks import as_float, check_choice, check_finite, check_positive, is_concrete
 from .._params import ParamModule
 from ..constants import STANDARD_GRAVITY
 from ..control import ems as ems_control
-from ..guideway import geometry, girders
+from ..guideway import geometry, girders, switch_girders
 from ..magnets import ems
 from ..simulate import simulate
 
@@ -86,13 +100,17 @@ __all__ = [
     "crossing",
     "run",
     "contact_margin",
+    "equilibrium",
+    "linearize",
+    "shaker_response",
 ]
 
 #: The model contract (docs/contract.md).
 KIND = "time_domain"
 #: Keys of :func:`outputs`.
 OUTPUTS = ("vertical_gap", "lateral_gap_change", "lateral_offset_front", "lateral_offsets",
-           "current", "deflection_vertical", "deflection_lateral", "q")  # fmt: skip
+           "vertical_gaps", "current", "deflection_vertical", "deflection_lateral",
+           "q")  # fmt: skip
 
 #: Bogie centres along the vehicle from its centre [m], front first (bogie 1 … 8).
 BOGIE_OFFSETS = (10.6, 7.6, 4.6, 1.6, -1.6, -4.6, -7.6, -10.6)
@@ -105,7 +123,18 @@ VEHICLE_HALF_LENGTH = 12.2
 #: in least squares over {10, 15, 30} mm × k_y {1e4, 3e4} N/m, the paper's measured 6.4, 9.8
 #: and 18.6 mm (its Fig. 20): 6.5, 10.9 and 21.1 mm.
 CALIBRATED_POLE_WIDTH = 0.010
+#: The gap controller's unknowns (Table 4 leaves the scales G, τ and two gains unreadable),
+#: calibrated on the standing case (case 1): the values for which the linearised coupled model's
+#: steady resonance under the 1e4 N shaker gives the paper's ±2.2 mm at mid long span (its 1st
+#: vertical mode) and ±1.2 mm vertical gap swing (bogies 1–6), least squares with a weak pull
+#: towards the earlier assumption (G = 1000 V/m, τ = 0.14 s, K_z = K_g = 7); made and checked by
+#: ``studies/ems_switch_resonance.py`` (``fit_controller``). G [V/m], τ [s], gains [-].
+CASE1_CONTROLLER = {"volts_per_metre": 1769.35, "time_unit": 0.026804, "K_z": 40.572,
+                    "K_g": 6.0833}  # fmt: skip
 N_BOGIES = 8
+N_POINTS = 2 * N_BOGIES
+OPERATING_POINTS = ("table4", "fringe")
+LOOPS = ("bogie", "magnet")
 
 
 class Params(ParamModule):
@@ -150,8 +179,15 @@ class Params(ParamModule):
     """Distance of a magnet's front/rear force points from the bogie centre [m] (assumed)."""
     gravity: jax.Array = eqx.field(converter=as_float)
     """g [m/s²]."""
+    operating_point: str = eqx.field(static=True, default="table4")
+    """Static structure, no units: ``"table4"`` or ``"fringe"`` (module docstring)."""
+    loops: str = eqx.field(static=True, default="bogie")
+    """Static structure, no units: ``"bogie"`` (one current and gap controller per bogie) or
+    ``"magnet"`` (one per magnet point; module docstring)."""
 
     def __check_init__(self):
+        check_choice("operating_point", self.operating_point, OPERATING_POINTS)
+        check_choice("loops", self.loops, LOOPS)
         for name in ("m_cabin", "Ixx_cabin", "Izz_cabin", "m_bogie", "Izz_bogie", "k_air_z",
                      "k_air_y", "air_x", "air_y", "magnet_half_spacing", "gravity"):  # fmt: skip
             check_positive(name, getattr(self, name))
@@ -163,9 +199,9 @@ class Params(ParamModule):
         """The Korean urban vehicle on the segmented switch (module docstring)."""
         values = dict(
             magnet=ems.EMSMagnetParams.korea_urban(w_m=CALIBRATED_POLE_WIDTH),
-            controller=ems_control.ControllerParams.korea_urban(),
+            controller=ems_control.ControllerParams.korea_urban(**CASE1_CONTROLLER),
             switch=geometry.SegmentedSwitch.korea_urban(),
-            girders=girders.ModalGirders.korea_switch(long_lateral_2nd="corrected"),
+            girders=switch_girders.korea_switch_girders(),
             m_cabin=1.8e4, Ixx_cabin=3.1e5, Izz_cabin=2.2e5, m_bogie=2400.0, Izz_bogie=5.0e3,
             k_air_z=6.4e4, c_air_z=2.5e3, k_air_y=3.0e4, c_air_y=1.7e3, air_x=1.0, air_y=1.0,
             cabin_height=1.0, magnet_half_spacing=0.65, gravity=STANDARD_GRAVITY,
@@ -178,11 +214,22 @@ class Params(ParamModule):
         return (self.m_bogie + self.m_cabin / 4) * self.gravity
 
     @property
+    def fringe_at_nominal(self) -> jax.Array:
+        """Eq. 10's vertical factor 1 + 2z0/(π w_m) at the nominal gap and no offset [-]."""
+        return 1.0 + 2.0 * self.magnet.z0 / (jnp.pi * self.magnet.w_m)
+
+    @property
     def nominal_current(self) -> jax.Array:
-        """The current [A] at which the bogie's four magnets carry ``bogie_load`` at z0 with the
-        vertical part of eq. 10 (F_z = F_em·(1 + 2z0/(π w_m)) at zero lateral offset)."""
-        fringe = 1.0 + 2.0 * self.magnet.z0 / (jnp.pi * self.magnet.w_m)
+        """The current [A] at which the bogie's four magnets carry ``bogie_load`` at z0:
+        Table 4's force law (``operating_point="table4"``: 24.1 A), or with eq. 10's vertical
+        fringing on top of it (``"fringe"``)."""
+        fringe = self.fringe_at_nominal if self.operating_point == "fringe" else 1.0
         return ems.nominal_current(self.magnet, self.bogie_load / (4 * fringe))
+
+    @property
+    def n_loops(self) -> int:
+        """Number of current/controller loops [-]: 8 (per bogie) or 16 (per magnet point)."""
+        return N_BOGIES if self.loops == "bogie" else N_POINTS
 
 
 class Shaker(ParamModule):
@@ -218,8 +265,9 @@ def state_names(params: Params) -> dict:
     on ``params``. Source: our reduction of the paper's model (docs/PAPERS.md §5)."""
     nc = _controller(params).n_states
     nm = params.girders.n_modes
-    return {"bogie": (N_BOGIES, 6), "cabin": (2, 8), "current": (N_BOGIES,),
-            "ctrl": (N_BOGIES, nc), "q": (nm,), "qdot": (nm,)}  # fmt: skip
+    nl = params.n_loops
+    return {"bogie": (N_BOGIES, 6), "cabin": (2, 8), "current": (nl,),
+            "ctrl": (nl, nc), "q": (nm,), "qdot": (nm,)}  # fmt: skip
 
 
 def _points(p: Params):
@@ -231,6 +279,11 @@ def _points(p: Params):
 
 def _controller(p: Params) -> lti.StateSpace:
     return ems_control.controller(p.controller)
+
+
+def _loop_of_point(p: Params) -> np.ndarray:
+    """Static: the loop (current and controller) each of the 16 magnet points is on."""
+    return np.repeat(np.arange(N_BOGIES), 2) if p.loops == "bogie" else np.arange(N_POINTS)
 
 
 def static_loads(p: Params, drive: drives.ConstantSpeed):
@@ -250,7 +303,7 @@ def initial_state(params: Params, drive, excitation=None, *, settled: bool = Tru
     vehicle starts (nearly) in equilibrium; rates and controller states zero. Returns the state
     dict of the module docstring: displacements [m], angles [rad], their rates [m/s], [rad/s],
     ``current`` [A] (:attr:`Params.nominal_current`), modal coordinates ``q`` [m] (unit modal
-    amplitude: mode shapes sin(nπx/ℓ), docs/PAPERS.md §5, eqs. 17–21). ``drive`` as in
+    amplitude: max |Ψ| = 1, docs/PAPERS.md §5, eqs. 17–21). ``drive`` as in
     :func:`vector_field`; the shaker (``excitation``) is off at t = 0."""
     p = params
     _args((p, drive, excitation))
@@ -279,8 +332,8 @@ def initial_state(params: Params, drive, excitation=None, *, settled: bool = Tru
     return {
         "bogie": bogie,
         "cabin": jnp.stack(cab),
-        "current": jnp.full((N_BOGIES,), p.nominal_current) + z,
-        "ctrl": jnp.zeros((N_BOGIES, nc)) + z,
+        "current": jnp.full((p.n_loops,), p.nominal_current) + z,
+        "ctrl": jnp.zeros((p.n_loops, nc)) + z,
         "q": q0,
         "qdot": jnp.zeros((p.girders.n_modes,)) + z,
     }
@@ -309,8 +362,10 @@ def _kinematics(t, y, p: Params, drive: drives.ConstantSpeed):
 
 def _forces(t, y, p: Params, drive: drives.ConstantSpeed):
     k = _kinematics(t, y, p, drive)
-    i_pt = y["current"][k["ib"]]
+    i_pt = y["current"][_loop_of_point(p)]
     F_em = 2.0 * ems.force(p.magnet, i_pt, k["gap"])  # one magnet on each side
+    if p.operating_point == "table4":  # Table 4's force is the vertical one at (z0, Δy = 0)
+        F_em = F_em / p.fringe_at_nominal
     F_z, F_lat = ems.split(p.magnet, F_em, k["gap"], k["dy"])
     return k, F_z, F_lat
 
@@ -369,16 +424,20 @@ def vector_field(t, y, args):
     cab = y["cabin"]
     acc_c = jnp.stack([air_c[:, 0] / p.m_cabin, air_c[:, 1] / p.m_cabin,
                        air_c[:, 2] / p.Ixx_cabin, air_c[:, 3] / p.Izz_cabin], axis=1)  # fmt: skip
-    # gap controller per bogie: measured gap deviation (mean of its points) and acceleration
+    # gap controller per loop: measured gap deviation (mean of its points) and the bogie's
+    # vertical acceleration
     ctrl = _controller(p)
-    gap_b = seg(k["gap"]) / 2.0
-    gap_rate_b = seg(k["gap_rate"]) / 2.0
-    u = jnp.stack([gap_b - p.magnet.z0, acc_b[:, 2]], axis=1)  # (8, 2)
+    loop = _loop_of_point(p)
+    per_loop = N_POINTS // p.n_loops
+    gap_l = jax.ops.segment_sum(k["gap"], loop, num_segments=p.n_loops) / per_loop
+    gap_rate_l = jax.ops.segment_sum(k["gap_rate"], loop, num_segments=p.n_loops) / per_loop
+    bogie_of_loop = np.arange(p.n_loops) // (p.n_loops // N_BOGIES)
+    u = jnp.stack([gap_l - p.magnet.z0, acc_b[bogie_of_loop, 2]], axis=1)  # (n_loops, 2)
     xc = y["ctrl"]
     dxc = xc @ ctrl.A.T + u @ ctrl.B.T
     dv = (xc @ ctrl.C.T + u @ ctrl.D.T)[:, 0]
     v = p.magnet.R * p.nominal_current + dv
-    di = ems.current_rate(p.magnet, v, y["current"], gap_b, gap_rate_b)
+    di = ems.current_rate(p.magnet, v, y["current"], gap_l, gap_rate_l)
     # girders: magnet reactions (vertical down = +F_z, lateral −F_lat) and the shaker
     Q = k["psi_v"].T @ F_z + k["psi_l"].T @ (-F_lat)
     xs, Fs = _shaker(t, p, shaker)
@@ -398,11 +457,11 @@ def vector_field(t, y, args):
 def outputs(t, y, args) -> dict:
     """Per bogie (8,): ``vertical_gap`` (mean of its magnet points) [m], ``lateral_gap_change``
     (the larger |Δy| of its front and rear points, signed) [m], ``lateral_offset_front`` [m],
-    ``lateral_offsets`` (8, 2) front and rear [m],
-    ``current`` [A]; the switch's ``deflection_vertical`` / ``deflection_lateral`` at each
-    segment centre [m] and the modal coordinates ``q`` [m]. Source: the paper's measured
-    quantities (docs/PAPERS.md §5: vertical gap around 8 mm, lateral gap change, switch
-    deflection). ``args`` as :func:`vector_field`."""
+    ``lateral_offsets`` (8, 2) front and rear [m], ``vertical_gaps`` (8, 2) front and rear [m];
+    ``current`` per loop [A] (8 or 16, :attr:`Params.n_loops`); the switch's
+    ``deflection_vertical`` / ``deflection_lateral`` at each segment centre [m] and the modal
+    coordinates ``q`` [m]. Source: the paper's measured quantities (docs/PAPERS.md §5: vertical
+    gap around 8 mm, lateral gap change, switch deflection). ``args`` as :func:`vector_field`."""
     p, drive, _ = _args(args)
     k = _kinematics(t, y, p, drive)
     gap_b = jax.ops.segment_sum(k["gap"], k["ib"], num_segments=N_BOGIES) / 2.0
@@ -414,6 +473,7 @@ def outputs(t, y, args) -> dict:
         "lateral_gap_change": jnp.take_along_axis(dy, pick[:, None], axis=1)[:, 0],
         "lateral_offset_front": dy[:, 0],
         "lateral_offsets": dy,
+        "vertical_gaps": k["gap"].reshape(N_BOGIES, 2),
         "current": y["current"],
         "deflection_vertical": girders.deflection(p.girders, y["q"], centres, "vertical"),
         "deflection_lateral": girders.deflection(p.girders, y["q"], centres, "lateral"),
@@ -472,3 +532,71 @@ def run(params: Params, drive, excitation=None, *, t1=None, n_save: int = 801, *
     kw.update(simulate_kwargs)
     return simulate(vector_field, initial_state(p, drive), t1, args=args, n_save=n_save,
                     outputs=outputs, **kw)  # fmt: skip
+
+
+def equilibrium(params: Params, drive, *, newton_steps: int = 12) -> dict:
+    """The standing vehicle's equilibrium on the (deflected) switch: Newton's method
+    (optimistix) on the vector field from :func:`initial_state`, a fixed ``newton_steps``
+    iterations (quadratic convergence: the residual is ~1e-11 after 6). Returns the state dict
+    ([m], [rad], [A], modal [m] and rates, as :func:`initial_state`); differentiable in ``params`` (implicit function theorem).
+    Source: our model's statics (docs/PAPERS.md §5)."""
+    import optimistix as optx
+    from jax.flatten_util import ravel_pytree
+
+    if not _standing(drive):
+        raise ValueError("equilibrium needs a standing vehicle (drives.Standing or speed 0)")
+    y0 = initial_state(params, drive)
+    flat, unravel = ravel_pytree(y0)
+
+    def residual(x, _):
+        return ravel_pytree(vector_field(0.0, unravel(x), (params, drive, None)))[0]
+
+    solver = optx.Newton(rtol=0.0, atol=0.0)  # a fixed number of steps, no tolerance test
+    sol = optx.root_find(residual, solver, flat, max_steps=newton_steps, throw=False)
+    return unravel(sol.value)
+
+
+def linearize(params: Params, drive, y) -> dict:
+    """The standing vehicle's linearisation about the state ``y`` (e.g. :func:`equilibrium`):
+    ``A`` = ∂f/∂y [1/s …], ``B`` = ∂f/∂F_a for the shaker's unit pattern (1 N vertically and
+    laterally at each segment centre), ``C`` = ∂(outputs)/∂y for the flattened outputs of
+    :func:`outputs` (``output_slices`` maps each key to its slice and shape), the ``unravel``
+    of the flat state. Forward-mode Jacobians (``jax.jacfwd``). Source: our model (module
+    docstring)."""
+    from jax.flatten_util import ravel_pytree
+
+    flat, unravel = ravel_pytree(y)
+
+    def f(x, amplitude):
+        shaker = Shaker(amplitude=amplitude, f0_hz=0.25, rate_hz_s=0.0)  # sin(2π·0.25·1) = 1
+        return ravel_pytree(vector_field(1.0, unravel(x), (params, drive, shaker)))[0]
+
+    o0 = outputs(0.0, y, (params, drive, None))
+    slices, start = {}, 0
+    for key in OUTPUTS:
+        size = int(np.prod(np.shape(o0[key])))
+        slices[key] = (slice(start, start + size), tuple(np.shape(o0[key])))
+        start += size
+
+    def g(x):
+        o = outputs(0.0, unravel(x), (params, drive, None))
+        return jnp.concatenate([jnp.ravel(o[key]) for key in OUTPUTS])
+
+    zero = jnp.zeros(())
+    return {"A": jax.jacfwd(f, 0)(flat, zero), "B": jax.jacfwd(f, 1)(flat, zero),
+            "C": jax.jacfwd(g)(flat), "output_slices": slices, "unravel": unravel}  # fmt: skip
+
+
+def shaker_response(lin: dict, freqs_hz, amplitude=1e4) -> dict:
+    """Steady-state amplitudes of the outputs under the shaker ``amplitude`` [N] at
+    ``freqs_hz`` [Hz] from a :func:`linearize` result: |C (jωI − A)⁻¹ B|·F_a per output key,
+    each of shape ``(n_freqs,) + output shape`` [output units]: what a slow sweep settles to.
+    Source: the linear frequency response of our model (module docstring)."""
+    A, B, C = lin["A"], lin["B"].astype(complex), lin["C"]
+    eye = jnp.eye(A.shape[0])
+
+    def one(f):  # one LU per frequency in a loop: no batched LAPACK (docs/known-issues.md)
+        return jnp.abs(C @ jnp.linalg.solve(2j * jnp.pi * f * eye - A, B))
+
+    H = jax.lax.map(one, jnp.atleast_1d(as_float(freqs_hz))) * as_float(amplitude)
+    return {k: H[:, sl].reshape((-1,) + shape) for k, (sl, shape) in lin["output_slices"].items()}
