@@ -1,86 +1,84 @@
-"""studies/ems_switch_resonance.py (EMS switch paper case 1, docs/PAPERS.md §5): levitation through
-the long span's resonances in smoke mode, the coupled linearisation against a time-domain dwell,
-and its headline rows on a hand-made summary."""
+"""studies/ems_switch_resonance.py (EMS switch paper case 1, docs/PAPERS.md §5): the smoke run
+(Table 5, the stored controller against its calibration targets, levitation through the
+sweep), the steady resonance of the linearisation against a nonlinear time-domain dwell, and the
+headline rows' verdicts on a changed summary."""
 
+import copy
+
+import jax
 import numpy as np
+import pytest
 from study_loader import load_study
 
-from maglev_jax import study
+from maglev_jax import drives, study
+from maglev_jax.models import ems_switch as es
+from maglev_jax.simulate import simulate
 
 
 def load():
     return load_study("ems_switch_resonance")
 
 
-def test_resonance_smoke(tmp_path):
-    mod = load()
-    s = mod.main(["--smoke", "--out", str(tmp_path)])
-    assert (tmp_path / "ems_resonance.png").stat().st_size > 30_000
+@pytest.fixture(scope="module")
+def smoke(tmp_path_factory):
+    out = tmp_path_factory.mktemp("ems_resonance")
+    return load().main(["--smoke", "--out", str(out)]), out
+
+
+def test_resonance_smoke(smoke):
+    s, out = smoke
+    for name in ("ems_resonance.png", "ems_resonance_frf.png", "ems_switch_modes.png"):
+        assert (out / name).stat().st_size > 30_000
+    for key in ("mode_participation", "shaker_2nd_mode_mm", "gap_swing_mm", "girder_swing_mm"):
+        assert key in s
     assert s["levitation_holds"]
+    assert s["nominal_current_a"] == pytest.approx(24.05, abs=0.01)  # Table 4's 24 A
     assert -2.5 < s["static_long_span_mid_mm"] < -1.2  # paper: -1.7 mm
-    assert s["modes"]["seg2_vertical_1"]["dynamic_amplitude_mm"] > 0.05
-    assert s["modes"]["seg2_lateral_1"]["dynamic_amplitude_mm"] > 0.1
-    assert 7.0 < s["vertical_gap_mm"]["min"] < 8.0 < s["vertical_gap_mm"]["max"] < 9.0
-    rows = mod.headline(s)
-    assert len(rows) == 8 and all(r.kind in study.KINDS for r in rows)
+    # the stored controller meets its calibration targets (±2.2 mm girder, ±1.2 mm gap)
+    girder, gap = s["controller"]["metrics_stored_mm"]
+    assert girder == pytest.approx(2.2, abs=0.02) and gap == pytest.approx(1.2, abs=0.02)
+    # the asymmetric beam modes: the mid-span shaker reaches the long span's 2nd modes
+    assert s["shaker_2nd_mode_mm"]["vertical"] > 0.01 and s["shaker_2nd_mode_mm"]["lateral"] > 0.05
+    assert s["max_real_eig"] < 0
+    rows = load().headline(s)
+    assert all(r.kind in study.KINDS for r in rows)
+    kinds = {r.quantity: r.kind for r in rows}
+    assert kinds["long span 1st vertical resonance swing (steady)"] == study.CALIBRATED
+    assert kinds["long-span static deflection"] == study.REPRODUCED
 
 
-def test_resonance_dwell_matches_coupled_linearisation():
-    """Time domain against the eigen-analysis: the standing vehicle's levitation loops load the
-    long span's first vertical mode (lower frequency, more damping than Table 6's 2 %); a 1e4 N
-    dwell at the coupled frequency builds the modal amplitude F/(2ζk) that the coupled damping
-    ratio predicts, not the bare girder's."""
-    import jax
-
-    from maglev_jax import drives
-    from maglev_jax.guideway import girders
-    from maglev_jax.models import ems_switch as es
-    from maglev_jax.simulate import simulate
-
+def test_steady_resonance_matches_a_nonlinear_dwell():
+    """Frequency domain against time domain: a dwell at the long span's coupled 1st vertical
+    resonance builds, in the nonlinear model, the amplitude the linearisation's steady response
+    gives. At a fifth of the shaker's force (2e3 N: a 0.24 mm gap swing, where the magnet force
+    is close to linear; at the full 1e4 N a dwell grows past the steady value and the vehicle
+    touches down, see the study's dwell row)."""
     mod = load()
     p = es.Params.korea_urban()
     still = drives.Standing(mod.FRONT)
-    settle = simulate(es.vector_field, es.initial_state(p, still), 3.0, args=(p, still, None),
-                      n_save=2, rtol=1e-6, atol=1e-9, throw=False)  # fmt: skip
-    y0 = jax.tree.map(lambda a: a[-1], settle.ys)
-    j = p.girders.names.index("seg2_vertical_1")
-    m = mod.coupled_modes(p, still, y0)[j]
-    zeta_bare = float(girders.damping_ratios(p.girders)[j])
-    assert 11.0 < m["coupled_hz"] < 12.8 and m["coupled_damping_ratio"] > 2 * zeta_bare
-    dwell = es.Shaker(amplitude=mod.AMPLITUDE, f0_hz=m["coupled_hz"], rate_hz_s=0.0)
-    tr = simulate(es.vector_field, y0, 4.0, args=(p, still, dwell), n_save=4001, rtol=1e-6,
-                  atol=1e-9, throw=False)  # fmt: skip
-    q = np.asarray(tr.ys["q"][:, j])
-    tail = q[-1000:]  # the last second, after five time constants 1/(ζω)
-    amp = 0.5 * (tail.max() - tail.min())
-    k = float(p.girders.modal_stiffness[j])
-    predicted = mod.AMPLITUDE / (2 * m["coupled_damping_ratio"] * k)
+    band = {"seg2_vertical_1": mod.mode_bands(p)["seg2_vertical_1"]}
+    r = mod.steady_response(p, band)["modes"]["seg2_vertical_1"]
+    f_peak, scale = float(r["hz"]), 0.2
+    y0 = es.equilibrium(p, still)
+    dwell = es.Shaker(amplitude=scale * mod.AMPLITUDE, f0_hz=f_peak, rate_hz_s=0.0)
+    tr = simulate(es.vector_field, y0, 10.0, args=(p, still, dwell), n_save=10001, rtol=1e-6,
+                  atol=1e-9, outputs=es.outputs, max_steps=400_000, throw=False)  # fmt: skip
     assert tr.ok
-    np.testing.assert_allclose(amp, predicted, rtol=0.15)
-    assert amp < 0.5 * mod.AMPLITUDE / (2 * zeta_bare * k)  # well below the bare resonance
+    w = np.asarray(tr.outputs["deflection_vertical"][-1000:, 2])  # the last second
+    np.testing.assert_allclose(0.5 * np.ptp(w), scale * float(r["girder"]), rtol=0.01)
+    gap = np.asarray(tr.outputs["vertical_gap"][-1000:, :6])
+    np.testing.assert_allclose(0.5 * np.ptp(gap, axis=0).max(),
+                               scale * float(r["vertical_gap"][:6].max()), rtol=0.02)  # fmt: skip
 
 
-def test_ems_resonance_gap_swing_band_follows_the_paper():
+def test_headline_verdicts_follow_the_numbers(smoke):
     mod = load()
-    s = {
-        "modes": {
-            "seg2_vertical_1": {
-                "dynamic_amplitude_mm": 0.64,
-                "coupled_damping_ratio": 0.06,
-                "bare_damping_ratio": 0.02,
-                "steady_resonance_coupled_mm": 0.62,
-            },
-            "seg2_lateral_1": {"dynamic_amplitude_mm": 1.7},
-        },
-        "static_long_span_mid_mm": -1.91,
-        "vertical_gap_mm": {"min": 7.6, "max": 8.4},
-        "vertical_gap_swing_mm_per_bogie": [0.1, 0.39],
-        "lateral_gap_swing_mm_per_bogie": [2.28],
-        "levitation_holds": True,
-    }
+    s = copy.deepcopy(smoke[0])
     rows = {r.quantity: r for r in mod.headline(s)}
-    swing = rows["vertical gap swing about 8 mm (largest bogie)"]
-    assert swing.agrees is False and "1.1–1.3 mm" in swing.how  # ±0.39 mm is not ±1.2 mm
-    s["vertical_gap_swing_mm_per_bogie"] = [1.22]
+    assert rows["long span 1st vertical resonance swing (steady)"].agrees
+    s["controller"]["metrics_stored_mm"] = [1.0, 1.2]
+    s["static_mid_mm"]["long"] = -1.7
     rows = {r.quantity: r for r in mod.headline(s)}
-    assert rows["vertical gap swing about 8 mm (largest bogie)"].agrees
+    assert rows["long span 1st vertical resonance swing (steady)"].agrees is False
+    assert rows["long-span static deflection"].agrees
+    jax.clear_caches()
