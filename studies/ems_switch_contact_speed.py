@@ -50,22 +50,27 @@ def smooth_max_lateral(tr):
     return TAU * jax.nn.logsumexp(a.ravel() / TAU)
 
 
-def sweep_speeds(p, speeds_kmh, n_save):
-    """Max |lateral gap change| [m] per speed, every speed in one vmapped call."""
+def sweep_speeds(p, speeds_kmh, n_save, switch=False):
+    """Max |lateral gap change| [m] per speed, every speed in one vmapped call; with ``switch``
+    also the switch's largest vertical and lateral deflection at each segment centre [m]
+    (Fig. 18), (n_speeds, 3) each."""
 
     def one(v):
         tr = es.run(p, es.crossing(v / 3.6), n_save=n_save, throw=False)
-        return (
-            jnp.max(jnp.abs(tr.outputs["lateral_gap_change"])),
-            tr.ok,
-            jnp.min(tr.outputs["vertical_gap"]),
-        )
+        o = tr.outputs
+        out = (jnp.max(jnp.abs(o["lateral_gap_change"])), tr.ok, jnp.min(o["vertical_gap"]))
+        if switch:
+            out += (jnp.max(jnp.abs(o["deflection_vertical"]), axis=0),
+                    jnp.max(jnp.abs(o["deflection_lateral"]), axis=0))  # fmt: skip
+        return out
 
     t0 = time.perf_counter()
-    m, ok, gmin = jax.block_until_ready(jax.jit(jax.vmap(one))(jnp.asarray(speeds_kmh)))
+    res = jax.block_until_ready(jax.jit(jax.vmap(one))(jnp.asarray(speeds_kmh)))
     elapsed = time.perf_counter() - t0
-    m, ok, gmin = (np.asarray(x) for x in (m, ok, gmin))
-    return m, ok, gmin, elapsed
+    res = tuple(np.asarray(x) for x in res)
+    if switch:
+        return res[0], res[1], res[2], elapsed, {"vertical": res[3], "lateral": res[4]}
+    return res[0], res[1], res[2], elapsed
 
 
 def contact_speed(speeds, max_mm, limit=CONTACT_MM) -> float | None:
@@ -150,7 +155,7 @@ def run(args) -> dict:
     fd_names = ("c_air_y",) if args.smoke else ("k_air_y", "c_air_y", "K_z", "K_g")
     p = es.Params.korea_urban()
     t_start = time.perf_counter()
-    m, ok, gmin, t_batch = sweep_speeds(p, speeds, n_save)
+    m, ok, gmin, t_batch, defl = sweep_speeds(p, speeds, n_save, switch=True)
     max_mm = 1e3 * m
     v_contact = contact_speed(speeds, max_mm)
     grads = gradients(p, n_save, fd_names)
@@ -167,6 +172,8 @@ def run(args) -> dict:
         "contact_speed_note": contact_note(v_contact, speeds),
         "contact_free_up_to_kmh": float(speeds[-1]) if v_contact is None else None,
         "min_vertical_gap_mm": (1e3 * gmin).tolist(),
+        "switch_deflection_mm": {k: (1e3 * v).tolist() for k, v in defl.items()},
+        "paper_simulated_mm": {str(k): v for k, v in PAPER_SIMULATED.items()},
         "solver_ok": bool(np.all(ok) and np.all(ok_t)),
         "batch_time_s": t_batch,
         "calibrated": {
@@ -312,6 +319,36 @@ def headline(s: dict) -> list[study.Row]:
                     note=_EMS_FIT_NOTE,
                 )
             )
+    sim = s.get("paper_simulated_mm", {})
+    if "20.0" in sim and 20.0 in sp:
+        rows.append(study.near(
+            "max lateral gap at 20 km/h (the paper's simulation, Fig. 17)", "about 14 mm", 14.0,
+            1.0, mx[sp.index(20.0)], "mm",
+            note="w_m was fitted to the measured maxima at 5, 15, 25 km/h; 20 km/h is not among "
+            "them"))  # fmt: skip
+    low = [x for v, x in zip(sp, mx, strict=True) if v <= 15.0]
+    if len(low) >= 2:
+        rows.append(study.holds(
+            "simulated max lateral gap for 5–15 km/h (Fig. 17)", "under 10 mm",
+            f"up to {max(low):.1f} mm", max(low) < 10.0, "every speed < 10 mm",
+            kind=study.CALIBRATED,
+            note="w_m was fitted to the measured 6.4 and 9.8 mm at 5 and 15 km/h"))  # fmt: skip
+    d = s.get("switch_deflection_mm")
+    if d and len(sp) >= 2:
+        v = np.max(np.asarray(d["vertical"]), axis=1)  # per speed, the largest segment centre
+        lat = np.max(np.asarray(d["lateral"]), axis=1)
+        spread = float((v.max() - v.min()) / v.mean())
+        rows.append(study.holds(
+            "switch vertical vibration against speed (Fig. 18)", "constant regardless of speed",
+            f"{v.min():.2f}–{v.max():.2f} mm ({spread:.0%} spread)", spread <= 0.2,
+            "spread ≤ 20 % of the mean"))  # fmt: skip
+        rows.append(study.holds(
+            "switch lateral vibration grows with speed (Fig. 18)", "the greater the velocity, the "
+            "greater", " → ".join(f"{x:.2f}" for x in lat) + " mm", study.monotonic(lat),
+            "increasing over the speeds"))  # fmt: skip
+        if sp[-1] == 25.0:
+            rows.append(study.near("switch lateral deflection at 25 km/h (Fig. 18)", "about 6 mm",
+                                   6.0, 1.0, float(lat[-1]), "mm"))  # fmt: skip
     rows.append(
         study.check(
             "tuned air springs raise the contact-free speed",

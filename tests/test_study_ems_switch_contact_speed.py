@@ -73,3 +73,24 @@ def test_ems_contact_rows_are_calibrated():
     assert study.tally(rows)["reproduced"] == 0
     assert all(r.kind in study.KINDS for r in rows)
     assert all(r.note for r in rows if r.kind == study.CALIBRATED)  # the calibrated say why
+
+
+def test_fig18_and_fig17_rows():
+    mod = load()
+    s = _contact_summary(18.3, None)
+    s["speeds_kmh"] = [5.0, 15.0, 20.0, 25.0]
+    s["max_lateral_gap_mm"] = [6.5, 10.9, 14.4, 21.1]
+    s["paper_simulated_mm"] = {"20.0": 14.0, "25.0": 19.0}
+    s["switch_deflection_mm"] = {
+        "vertical": [[0.1, 0.1, 2.3], [0.1, 0.1, 2.4], [0.1, 0.1, 2.4], [0.1, 0.1, 2.5]],
+        "lateral": [[0.0, 0.0, 0.03], [0.0, 0.0, 0.05], [0.0, 0.0, 0.12], [0.0, 0.0, 0.19]],
+    }
+    rows = {r.quantity: r for r in mod.headline(s)}
+    assert rows["max lateral gap at 20 km/h (the paper's simulation, Fig. 17)"].agrees
+    assert rows["switch vertical vibration against speed (Fig. 18)"].agrees
+    assert rows["switch lateral vibration grows with speed (Fig. 18)"].agrees
+    six = rows["switch lateral deflection at 25 km/h (Fig. 18)"]
+    assert six.kind == study.REPRODUCED and not six.agrees  # 0.19 mm against about 6 mm
+    s["switch_deflection_mm"]["vertical"][3][2] = 4.0
+    rows = {r.quantity: r for r in mod.headline(s)}
+    assert not rows["switch vertical vibration against speed (Fig. 18)"].agrees
