@@ -577,6 +577,19 @@ def headline(s: dict) -> list[study.Row]:
             "or local modes a bending beam does not have; the paper's model drops them too",
         )
     )
+    rows.append(
+        study.near(
+            "operating current carrying the bogie at 8 mm",
+            "24 A (Table 4)",
+            24.0,
+            1.0,
+            s["nominal_current_a"],
+            "A",
+            kind=study.CALIBRATED,
+            note="eq. 10's factors are read relative to their nominal value so that Table 4's "
+            "force constant carries the load (models.ems_switch, operating_point='table4')",
+        )
+    )
     c = s["controller"]
     m = c["metrics_stored_mm"]
     rows.append(
