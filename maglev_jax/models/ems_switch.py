@@ -26,7 +26,7 @@ Bodies and dofs (our reduction; the paper's bogie has 31 dofs)
   fixes it: the geometric reading of Table 4 (pole area over magnet length, 30 mm,
   :meth:`EMSMagnetParams.korea_urban <maglev_jax.magnets.ems.EMSMagnetParams.korea_urban>`)
   gives crossings with 2.5 × the measured lateral gaps, and the standing case's lateral gap
-  swing hardly depends on it (3.85 mm at 10 mm, 3.66 mm at 30 mm).
+  swing hardly depends on it (3.85 mm at 10 mm, 3.66 mm at 30 mm, with the earlier gains).
 - Operating point (``operating_point``): ``"table4"`` (default) reads Table 4's force constant
   as the vertical force at the nominal gap, i.e. eq. 10's factors are taken relative to their
   value 1 + 2z0/(π w_m) at (z0, Δy = 0), so that 24.1 A carries the bogie, as Table 4 says;
@@ -538,7 +538,8 @@ def equilibrium(params: Params, drive, *, newton_steps: int = 12) -> dict:
     """The standing vehicle's equilibrium on the (deflected) switch: Newton's method
     (optimistix) on the vector field from :func:`initial_state`, a fixed ``newton_steps``
     iterations (quadratic convergence: the residual is ~1e-11 after 6). Returns the state dict
-    ([m], [rad], [A], modal [m] and rates, as :func:`initial_state`); differentiable in ``params`` (implicit function theorem).
+    ([m], [rad], [A], modal [m] and rates, as :func:`initial_state`); differentiable in
+    ``params`` (implicit function theorem).
     Source: our model's statics (docs/PAPERS.md §5)."""
     import optimistix as optx
     from jax.flatten_util import ravel_pytree
