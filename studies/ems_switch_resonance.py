@@ -226,24 +226,27 @@ def fit_controller(p: es.Params, bands: dict, start=PRESET, pull=0.3, max_nfev=2
     }
 
 
-def _sweep(p, y0, f0, f1, rate):
-    t1 = (f1 - f0) / rate
-    n_save = int(min(40001, max(2001, 400 * t1)))
-    drive = drives.Standing(FRONT)
-    shaker = es.Shaker(amplitude=AMPLITUDE, f0_hz=f0, rate_hz_s=rate)
+def _shaken(p, y0, shaker, t1, n_save, max_steps=2_000_000):
+    """The standing vehicle from ``y0`` under ``shaker`` for ``t1`` [s], with the contact event."""
     return simulate(
         es.vector_field,
         y0,
         t1,
-        args=(p, drive, shaker),
+        args=(p, drives.Standing(FRONT), shaker),
         n_save=n_save,
         outputs=es.outputs,
         rtol=1e-6,
         atol=1e-9,
-        max_steps=2_000_000,
+        max_steps=max_steps,
         throw=False,
         event=es.contact_margin,
     )
+
+
+def _sweep(p, y0, f0, f1, rate):
+    t1 = (f1 - f0) / rate
+    shaker = es.Shaker(amplitude=AMPLITUDE, f0_hz=f0, rate_hz_s=rate)
+    return _shaken(p, y0, shaker, t1, int(min(40001, max(2001, 400 * t1))))
 
 
 def add_arguments(ap):
@@ -368,19 +371,7 @@ def run(args) -> dict:
         y_eq = es.equilibrium(p, still)
         f_peak = steady["seg2_vertical_1"]["hz"]
         shaker = es.Shaker(amplitude=AMPLITUDE, f0_hz=f_peak, rate_hz_s=0.0)
-        trd = simulate(
-            es.vector_field,
-            y_eq,
-            DWELL_S,
-            args=(p, still, shaker),
-            n_save=2001,
-            outputs=es.outputs,
-            rtol=1e-6,
-            atol=1e-9,
-            max_steps=1_000_000,
-            throw=False,
-            event=es.contact_margin,
-        )
+        trd = _shaken(p, y_eq, shaker, DWELL_S, 2001, max_steps=1_000_000)
         w = _mm(trd.outputs["deflection_vertical"][:, 2])
         ok = np.isfinite(w)
         dwell = {

@@ -323,37 +323,15 @@ def plot_spectra(plt, res, freqs, lams, path):
 
 def plot_parameters(plt, trend, params, path):
     labels, rigid, elast = [], [], []
-    for model_rows, store in ((trend["rigid"], rigid), (trend["elastic"], elast)):
-        for name, r in model_rows.items():
-            if r["speed_kmh"] == SPEED_KMH:
-                store.append(
-                    [
-                        100 * r["change"][k]
-                        for k in (
-                            "force_pole_N",
-                            "torque_pole_Nm",
-                            "force_magnet_N",
-                            "torque_magnet_Nm",
-                        )
-                    ]
-                )
+    keys = ("force_pole_N", "torque_pole_Nm", "force_magnet_N", "torque_magnet_Nm")
+    for source, at_speed in ((trend, True), (params, False)):
+        for model_rows, store in ((source["rigid"], rigid), (source["elastic"], elast)):
+            for name, r in model_rows.items():
+                if at_speed and r["speed_kmh"] != SPEED_KMH:
+                    continue
+                store.append([100 * r["change"][k] for k in keys])
                 if store is rigid:
                     labels.append(name)
-    for model_rows, store in ((params["rigid"], rigid), (params["elastic"], elast)):
-        for name, r in model_rows.items():
-            store.append(
-                [
-                    100 * r["change"][k]
-                    for k in (
-                        "force_pole_N",
-                        "torque_pole_Nm",
-                        "force_magnet_N",
-                        "torque_magnet_Nm",
-                    )
-                ]
-            )
-            if store is rigid:
-                labels.append(name)
     fig, axes = plt.subplots(1, 2, figsize=(13, 4.8), sharey=True)
     y = np.arange(len(labels))
     names = ("force, pole", "torque, pole", "force, magnet", "torque, magnet")

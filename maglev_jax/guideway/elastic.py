@@ -140,7 +140,7 @@ def _validate(length, bearing_offset, EI, mass_per_length, k, d, zeta, gravity, 
         raise ValueError(f"n_modes must be <= {n_dof} (the beam's dofs); got {n_modes}")
 
 
-class ElasticGirders(ParamModule):
+class ElasticGirders(gi.GirderLine, ParamModule):
     r"""Elastic girders on a spring–damper bearing at each end, by mode superposition of the
     finite-element beam (module docstring). Source: docs/PAPERS.md §3 (Hägele & Dignath 2008
     §2.2.2 and §5.3: 9.3 m, 35 t, 40 µm bearings, first bending mode 20–30 Hz); the beam of
@@ -278,19 +278,6 @@ class ElasticGirders(ParamModule):
     def pitch_inertia(self) -> jax.Array:
         """Pitch inertia of the uniform girder about its centre, μℓ³/12 [kg·m²]."""
         return self.mass_per_length * self.length**3 / 12.0
-
-    def joint_positions(self) -> jax.Array:
-        """Joint positions x_j = start + j·ℓ, j = 0 … n_girders [m], shape (n_girders + 1,)."""
-        return self.start + self.length * jnp.arange(self.n_girders + 1, dtype=self.length.dtype)
-
-    def centres(self) -> jax.Array:
-        """Girder centres [m], shape (n_girders,)."""
-        return self.joint_positions()[:-1] + 0.5 * self.length
-
-    def bearing_positions(self) -> jax.Array:
-        """Bearing positions [m], shape (n_girders, 2): rear (x_c − a), front (x_c + a)."""
-        a = self.bearing_offset
-        return self.centres()[:, None] + jnp.stack([-a, a])
 
 
 def _beam(length, a, EI, mu, k, elements_per_segment) -> bm.Beam:

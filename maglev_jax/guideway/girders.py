@@ -91,6 +91,7 @@ __all__ = [
     "modal_vector_field",
     "deflection",
     "static_deflection",
+    "GirderLine",
     "RigidGirders",
     "bearing_stiffness_from_compression",
     "rigid_natural_frequencies_hz",
@@ -503,7 +504,26 @@ def bearing_stiffness_from_compression(load, compression) -> jax.Array:
     return as_float(load) / (2.0 * as_float(compression))
 
 
-class RigidGirders(ParamModule):
+class GirderLine(eqx.Module):
+    """The layout shared by girders laid end to end from ``start`` [m] (rigid or elastic): each
+    ``length`` [m] long, on a bearing ``bearing_offset`` [m] either side of its centre,
+    ``n_girders`` of them. Source: docs/PAPERS.md §3 (the Transrapid guideway's girder line)."""
+
+    def joint_positions(self) -> jax.Array:
+        """Joint positions x_j = start + j·ℓ, j = 0 … n_girders [m], shape (n_girders + 1,)."""
+        return self.start + self.length * jnp.arange(self.n_girders + 1, dtype=self.length.dtype)
+
+    def centres(self) -> jax.Array:
+        """Girder centres [m], shape (n_girders,)."""
+        return self.joint_positions()[:-1] + 0.5 * self.length
+
+    def bearing_positions(self) -> jax.Array:
+        """Bearing positions [m], shape (n_girders, 2): rear (x_c − a), front (x_c + a)."""
+        a = self.bearing_offset
+        return self.centres()[:, None] + jnp.stack([-a, a])
+
+
+class RigidGirders(GirderLine, ParamModule):
     r"""Rigid girders (heave, pitch) on a spring–damper bearing at each end (module docstring,
     "Rigid girders on bearings"). Source: docs/PAPERS.md §3 (Hägele & Dignath 2008 §2.2.2).
     Lengths [m], mass [kg], inertia [kg·m²], stiffness [N/m], damping [N·s/m].
@@ -584,19 +604,6 @@ class RigidGirders(ParamModule):
             n_girders=n_girders,
         )
         return cls(**{**values, **overrides})
-
-    def joint_positions(self) -> jax.Array:
-        """Joint positions x_j = start + j·ℓ, j = 0 … n_girders [m], shape (n_girders + 1,)."""
-        return self.start + self.length * jnp.arange(self.n_girders + 1, dtype=self.length.dtype)
-
-    def centres(self) -> jax.Array:
-        """Girder centres [m], shape (n_girders,)."""
-        return self.joint_positions()[:-1] + 0.5 * self.length
-
-    def bearing_positions(self) -> jax.Array:
-        """Bearing positions [m], shape (n_girders, 2): rear (x_c − a), front (x_c + a)."""
-        a = self.bearing_offset
-        return self.centres()[:, None] + jnp.stack([-a, a])
 
 
 def rigid_natural_frequencies_hz(g: RigidGirders) -> jax.Array:
