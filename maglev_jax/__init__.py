@@ -10,6 +10,7 @@ __version__ = "0.1.0"
 
 from . import (
     control,
+    distributed,
     drives,
     guideway,
     losses,
@@ -27,6 +28,7 @@ from .lti import StateSpace, freqresp
 
 __all__ = [
     "control",
+    "distributed",
     "drives",
     "guideway",
     "losses",

@@ -23,9 +23,10 @@ from maglev_jax.sweep import SweepStalledError, open_store, sweep
 HELPERS = Path(__file__).resolve().parent / "sweep_helpers"
 sys.path.insert(0, str(HELPERS))
 import sweep_cases  # noqa: E402
+from store_files import data_file, finished, meta, record_file, set_meta, snapshot  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-N_CHUNKS = 3  # 12 cases in chunks of 5
+N_CHUNKS = 6  # 12 cases (3 speeds x 4 seeds) in blocks of 1 x 3 seeds: 2 per speed
 
 
 def run_shared(**kw):
@@ -51,10 +52,6 @@ def run_helper(*args, extra_env=None):
     )
 
 
-def chunk_files(store):
-    return sorted(p.name for p in Path(store).glob("chunk_*.npz"))
-
-
 def test_matches_python_loop_with_array_output(reference):
     ds = reference
     speeds, seeds = sweep_cases.AXES["speed"], sweep_cases.AXES["seed"]
@@ -73,7 +70,8 @@ def test_matches_python_loop_with_array_output(reference):
     assert "units" not in ds["seed"].attrs
     a = ds.attrs
     assert a["axis_names"] == ["speed", "seed"] and a["axis_sizes"] == [3, 4]
-    assert a["n_cases"] == 12 and a["chunk_size"] == 5 and a["n_chunks"] == N_CHUNKS
+    assert a["n_cases"] == 12 and a["chunk_size"] == 3 and a["n_chunks"] == N_CHUNKS
+    assert a["chunk_block"] == [1, 3] and a["batch_size"] == 3
     assert a["chunks_computed"] == N_CHUNKS and a["chunks_loaded"] == 0
     assert a["fn"] == "sweep_cases:ride_case" and len(a["fn_source_sha256"]) == 64
     assert a["n_devices"] == len(jax.devices()) and a["compile_time_s"] > 0
@@ -97,13 +95,34 @@ def test_three_axis_product_is_row_major():
             np.testing.assert_allclose(ds[name].values[idx], want[name], rtol=1e-12, atol=0)
 
 
-@pytest.mark.parametrize("chunk_size", [1, 7, 1000])
-def test_independent_of_chunk_size(reference, chunk_size):
+@pytest.mark.parametrize(
+    "chunk_size, block, n_chunks",
+    [(1, [1, 1], 12), (3, [1, 3], 6), (7, [1, 4], 3), (8, [2, 4], 2), (1000, [3, 4], 1)],
+)
+def test_independent_of_chunk_size(reference, chunk_size, block, n_chunks):
+    # a chunk is a block of the grid: the last axis whole while it fits, then a run of speeds
     ds = run_shared(chunk_size=chunk_size)
     xr.testing.assert_allclose(ds, reference, rtol=1e-12, atol=1e-15)
-    assert ds.attrs["chunks_computed"] == -(-12 // chunk_size)
+    assert ds.attrs["chunk_block"] == block and ds.attrs["chunks_computed"] == n_chunks
     n_dev = len(jax.devices())
-    assert ds.attrs["batch_size"] == -(-min(chunk_size, 12) // n_dev) * n_dev
+    assert ds.attrs["batch_size"] == -(-(block[0] * block[1]) // n_dev) * n_dev
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_blocks_cover_every_case_once(seed):
+    from maglev_jax.sweep._grid import _block_shape, _chunk_slices
+
+    rng = np.random.default_rng(seed)
+    sizes = tuple(int(s) for s in rng.integers(1, 9, size=rng.integers(1, 4)))
+    chunk_size = int(rng.integers(1, 40))
+    block = _block_shape(sizes, chunk_size)
+    assert np.prod(block) <= chunk_size or block == (1,) * len(sizes)
+    grid = tuple(-(-s // b) for s, b in zip(sizes, block, strict=True))
+    ident = {"axes": {"sizes": list(sizes)}, "block": list(block)}
+    count = np.zeros(sizes, int)
+    for i in range(int(np.prod(grid))):
+        count[_chunk_slices(ident, i)] += 1
+    assert (count == 1).all()
 
 
 def test_traced_and_compiled_once_for_all_chunks():
@@ -117,7 +136,7 @@ def test_traced_and_compiled_once_for_all_chunks():
     ds = sweep(
         case,
         {"speed": np.arange(6.0), "seed": [1, 2]},
-        chunk_size=5,  # 12 cases -> 3 chunks, the last padded from 2 to 5
+        chunk_size=5,  # 12 cases -> blocks of 2 speeds x 2 seeds: 3 chunks
         progress=False,
         on_chunk=lambda i, n: calls.append((i, n)),
     )
@@ -133,7 +152,7 @@ def test_four_devices_match_one_device(tmp_path, reference):
     assert r.returncode == 0, r.stderr[-3000:]
     with np.load(out) as z:
         assert int(z["n_devices"]) == 4
-        assert int(z["batch"]) == 8  # chunk_size 5 rounded up to a multiple of 4
+        assert int(z["batch"]) == 4  # the block of 3 cases rounded up to a multiple of 4
         for name in ("rms", "curve"):
             np.testing.assert_allclose(z[name], reference[name].values, rtol=1e-12, atol=1e-15)
 
@@ -142,8 +161,8 @@ def test_sigkill_then_resume_equals_uninterrupted_run(tmp_path, reference):
     store = tmp_path / "store"
     r = run_helper("kill", str(store))
     assert r.returncode == -signal.SIGKILL, (r.returncode, r.stderr[-3000:])
-    assert chunk_files(store) == ["chunk_000000.npz", "chunk_000001.npz"]
-    assert (store / "meta.json").exists()
+    assert finished(store) == [0, 1]
+    assert (store / "zarr.json").exists()
 
     lock = json.loads((store / ".lock").read_text())  # left by the killed writer
     assert lock["host"] and lock["pid"] > 0 and lock["since"]
@@ -152,8 +171,8 @@ def test_sigkill_then_resume_equals_uninterrupted_run(tmp_path, reference):
         ds = run_shared(store=store, on_chunk=lambda i, n: calls.append(i))
     assert not (store / ".lock").exists()
     assert ds.attrs["chunks_loaded"] == 2 and ds.attrs["chunks_computed"] == N_CHUNKS - 2
-    assert calls == [2]
-    assert chunk_files(store) == [f"chunk_{i:06d}.npz" for i in range(N_CHUNKS)]
+    assert calls == list(range(2, N_CHUNKS))
+    assert finished(store) == list(range(N_CHUNKS))
     xr.testing.assert_equal(ds, reference)  # exact: same compiled program, same batch
 
     again = run_shared(store=store)
@@ -188,23 +207,25 @@ def full_store(tmp_path):
     ],
 )
 def test_foreign_store_refused(full_store, reference, change, field):
-    kw = {"fn": sweep_cases.ride_case, "axes": sweep_cases.AXES, "chunk_size": 5, **change}
-    before = {p.name: p.read_bytes() for p in full_store.iterdir()}
+    kw = {"fn": sweep_cases.ride_case, "axes": sweep_cases.AXES, "chunk_size": 3, **change}
+    before = snapshot(full_store)
     with pytest.raises(ValueError, match=field.replace("(", r"\(")) as err:
         sweep(kw.pop("fn"), kw.pop("axes"), store=full_store, progress=False, **kw)
     assert "new store path" in str(err.value)
-    assert {p.name: p.read_bytes() for p in full_store.iterdir()} == before
+    assert snapshot(full_store) == before
     xr.testing.assert_equal(open_store(full_store), reference)
 
 
 def test_truncated_chunk_is_recomputed(full_store, reference):
-    bad = full_store / "chunk_000001.npz"
+    bad = data_file(full_store, "curve", 1)
     data = bad.read_bytes()
     bad.write_bytes(data[: len(data) // 2])
-    with pytest.raises(ValueError, match="chunks 1"):
-        with pytest.warns(RuntimeWarning, match="chunk_000001"):
-            open_store(full_store)
-    with pytest.warns(RuntimeWarning, match="recomputing"):
+    with pytest.raises(ValueError, match=r"chunks 1: .*unreadable"):
+        open_store(full_store, verify=True)
+    lazy = open_store(full_store)  # records only: the damage shows when the data is read
+    with pytest.raises(Exception, match="(?i)checksum|crc|decompress|size|frame"):
+        np.asarray(lazy["curve"])
+    with pytest.warns(RuntimeWarning, match=r"chunk 1 of store.*unreadable.*recomputing"):
         ds = run_shared(store=full_store)
     assert ds.attrs["chunks_loaded"] == N_CHUNKS - 1 and ds.attrs["chunks_computed"] == 1
     xr.testing.assert_equal(ds, reference)
@@ -213,7 +234,7 @@ def test_truncated_chunk_is_recomputed(full_store, reference):
 
 
 def test_open_store_names_missing_chunks(full_store, tmp_path):
-    (full_store / "chunk_000002.npz").unlink()
+    record_file(full_store, 2).unlink()
     with pytest.raises(ValueError, match=r"incomplete.*chunks 2"):
         open_store(full_store)
     with pytest.raises(ValueError, match="not a sweep store"):
@@ -222,7 +243,7 @@ def test_open_store_names_missing_chunks(full_store, tmp_path):
 
 def test_store_refuses_unrelated_directory(tmp_path):
     (tmp_path / "notes.txt").write_text("not a sweep")
-    with pytest.raises(ValueError, match="without meta.json"):
+    with pytest.raises(ValueError, match="holds no sweep store"):
         run_shared(store=tmp_path)
 
 
@@ -288,20 +309,19 @@ def test_public_surface():
 
 
 def test_store_with_other_output_shapes_refused(full_store):
-    meta_path = full_store / "meta.json"
-    meta = json.loads(meta_path.read_text())
-    meta["outputs"][1]["shape"] = [6]  # as if fn's curve had had 6 points
-    meta_path.write_text(json.dumps(meta))
-    with pytest.warns(RuntimeWarning, match="unusable"):  # no chunk fits the stored shapes
-        with pytest.raises(ValueError, match="'outputs' differs"):
-            run_shared(store=full_store)
+    m = meta(full_store)
+    m["outputs"][1]["shape"] = [6]  # as if fn's curve had had 6 points
+    set_meta(full_store, m)
+    for call in (lambda: run_shared(store=full_store), lambda: open_store(full_store)):
+        with pytest.raises(ValueError, match="output 'curve' is stored as"):
+            call()
 
 
 def test_failed_trace_leaves_the_store_reusable(tmp_path, reference):
     store = tmp_path / "store"
     with pytest.raises(TypeError, match="fn must return a dict"):
         sweep(lambda speed, seed: [speed], sweep_cases.AXES, store=store, progress=False)
-    assert not (store / "meta.json").exists()
+    assert not (store / "zarr.json").exists()
     xr.testing.assert_equal(run_shared(store=store), reference)
 
 
@@ -343,7 +363,7 @@ def test_watchdog_raises_on_a_stalled_chunk_and_a_rerun_resumes(tmp_path):
         "Watchdog",
     ):
         assert part in str(e), part
-    assert chunk_files(store) == ["chunk_000000.npz", "chunk_000001.npz"]  # saved before
+    assert finished(store) == [0, 1]  # saved before
     assert not (store / ".lock").exists()
     GATE.set()  # the stuck computation finishes in its abandoned thread; nothing is saved
     ds = sweep(gated_case, axes, chunk_size=2, store=store, progress=False, watchdog_s=1.0)

@@ -1,6 +1,6 @@
-"""Sweep-store integrity: one writer per store (lock), every chunk tagged with the sweep's identity
-and its index, the identity covering what fn closes over and reads, no half-written or mixed store
-ever read, older formats refused."""
+"""Sweep-store integrity: one writer per store (lock), every chunk's record tagged with the sweep's
+identity, its index and its data's digest, the identity covering what fn closes over and reads, no
+half-written or mixed store ever read, older formats refused."""
 
 import functools
 import json
@@ -22,10 +22,12 @@ from maglev_jax.sweep import STORE_FORMAT, SweepStoreLockedError, open_store, sw
 
 HELPERS = Path(__file__).resolve().parent / "sweep_helpers"
 sys.path.insert(0, str(HELPERS))
+import store_files  # noqa: E402
 import sweep_cases  # noqa: E402
+from store_files import data_file, record_file, snapshot  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-N_CHUNKS = 3  # 12 cases in chunks of 5
+N_CHUNKS = 6  # 12 cases (3 speeds x 4 seeds) in blocks of 1 x 3 seeds
 
 
 def run(fn=sweep_cases.ride_case, **kw):
@@ -50,20 +52,16 @@ def full_store(tmp_path):
     return store
 
 
-def meta_of(store):
-    return json.loads((Path(store) / "meta.json").read_text())
+meta_of = store_files.meta
 
 
 def chunk_tags(store):
-    tags = []
-    for f in sorted(Path(store).glob("chunk_*.npz")):
-        with np.load(f) as z:
-            tags.append((f.name, str(z["__identity__"]), int(z["__chunk__"])))
-    return tags
-
-
-def snapshot(store):
-    return {p.name: p.read_bytes() for p in Path(store).iterdir()}
+    """(chunk, identity, index) of every chunk whose record is written."""
+    return [
+        (i, bytes(r[:32]).hex(), int.from_bytes(bytes(r[32:40]), "little"))
+        for i, r in enumerate(store_files.records(store))
+        if r.any()
+    ]
 
 
 # ---- per-chunk identity
@@ -71,89 +69,102 @@ def snapshot(store):
 
 def test_every_chunk_records_identity_and_index(full_store):
     meta = meta_of(full_store)
-    assert meta["format"] == STORE_FORMAT == "maglev_jax.sweep/2"
+    assert meta["format"] == STORE_FORMAT == "maglev_jax.sweep/3"
     assert len(meta["identity_sha256"]) == 64 and len(meta["fn"]["closure_sha256"]) == 64
-    assert chunk_tags(full_store) == [
-        (f"chunk_{i:06d}.npz", meta["identity_sha256"], i) for i in range(N_CHUNKS)
-    ]
+    assert chunk_tags(full_store) == [(i, meta["identity_sha256"], i) for i in range(N_CHUNKS)]
     assert not (full_store / ".lock").exists()
 
 
-def test_chunk_copied_over_another_is_refused_then_recomputed(full_store, ride_ref):
-    shutil.copyfile(full_store / "chunk_000000.npz", full_store / "chunk_000001.npz")
-    with pytest.warns(RuntimeWarning, match="holds chunk 0, not chunk 1"):
-        with pytest.raises(ValueError, match=r"inconsistent.*chunks 1: chunk 1: .*holds chunk 0"):
+@pytest.mark.parametrize("what", ["record", "data"])
+def test_chunk_copied_over_another_is_refused_then_recomputed(full_store, ride_ref, what):
+    if what == "record":
+        shutil.copyfile(record_file(full_store, 0), record_file(full_store, 2))
+        lazy_reason = verify_reason = "its record holds chunk 0, not chunk 2"
+    else:  # chunk 0's data file put where chunk 2's belongs: same size, other numbers
+        for name in ("rms", "curve"):
+            shutil.copyfile(data_file(full_store, name, 0), data_file(full_store, name, 2))
+        lazy_reason, verify_reason = None, "its data does not match its record"
+    if lazy_reason is not None:
+        with pytest.raises(ValueError, match=rf"inconsistent.*chunks 2: chunk 2: {lazy_reason}"):
             open_store(full_store)
-    with pytest.warns(RuntimeWarning, match=r"chunk_000001.*holds chunk 0.*recomputing"):
+    with pytest.raises(ValueError, match=rf"inconsistent.*chunks 2: chunk 2: {verify_reason}"):
+        open_store(full_store, verify=True)
+    with pytest.warns(RuntimeWarning, match=rf"chunk 2 of store.*{verify_reason}.*recomputing"):
         ds = run(store=full_store)
     assert ds.attrs["chunks_loaded"] == N_CHUNKS - 1 and ds.attrs["chunks_computed"] == 1
     xr.testing.assert_equal(ds, ride_ref)
-    xr.testing.assert_equal(open_store(full_store), ride_ref)
-    assert [t[2] for t in chunk_tags(full_store)] == [0, 1, 2]
+    xr.testing.assert_equal(open_store(full_store, verify=True), ride_ref)
+    assert [t[2] for t in chunk_tags(full_store)] == list(range(N_CHUNKS))
 
 
 def test_chunk_of_another_sweep_is_refused_then_recomputed(tmp_path, ride_ref):
     mine, theirs = tmp_path / "mine", tmp_path / "theirs"
     run(store=mine)
     run(store=theirs, fingerprint="another design")  # same shapes, another identity
-    shutil.copyfile(theirs / "chunk_000002.npz", mine / "chunk_000002.npz")
-    with pytest.warns(RuntimeWarning, match="another sweep"):
-        with pytest.raises(ValueError, match="chunks 2"):
-            open_store(mine)
-    with pytest.warns(RuntimeWarning, match=r"chunk_000002.*another sweep"):
+    shutil.copyfile(record_file(theirs, 2), record_file(mine, 2))
+    with pytest.raises(ValueError, match="chunks 2: chunk 2: belongs to another sweep"):
+        open_store(mine)
+    with pytest.warns(RuntimeWarning, match=r"chunk 2 of store.*another sweep"):
         ds = run(store=mine)
     assert ds.attrs["chunks_computed"] == 1
     xr.testing.assert_equal(open_store(mine), ride_ref)
 
 
-def test_older_format_is_refused(full_store):
+@pytest.mark.parametrize("old", ["maglev_jax.sweep/1", "maglev_jax.sweep/2"])
+def test_older_format_is_refused(full_store, tmp_path, old):
     meta = meta_of(full_store)
-    meta["format"] = "maglev_jax.sweep/1"
-    (full_store / "meta.json").write_text(json.dumps(meta))
-    before = snapshot(full_store)
-    for call in (lambda: open_store(full_store), lambda: run(store=full_store)):
-        with pytest.raises(ValueError, match=r"format 'maglev_jax.sweep/1'.*new store path"):
-            call()
-    assert snapshot(full_store) == before
+    meta["format"] = old
+    store_files.set_meta(full_store, meta)
+    npz_store = tmp_path / "npz_store"  # a format 1/2 store: meta.json and .npz chunks
+    npz_store.mkdir()
+    (npz_store / "meta.json").write_text(json.dumps(meta))
+    (npz_store / "chunk_000000.npz").write_bytes(b"PK\x03\x04")
+    for store in (full_store, npz_store):
+        before = snapshot(store)
+        for call in (open_store, lambda s: run(store=s)):
+            with pytest.raises(ValueError, match=rf"format '{old}'.*new store path"):
+                call(store)
+        assert snapshot(store) == before
 
 
 def test_edited_meta_identity_is_refused(full_store):
     meta = meta_of(full_store)
     meta["fingerprint"] = "edited"  # the fields no longer match identity_sha256
-    (full_store / "meta.json").write_text(json.dumps(meta))
+    store_files.set_meta(full_store, meta)
     with pytest.raises(ValueError, match="identity_sha256 does not match"):
         open_store(full_store)
 
 
 def test_reader_never_sees_a_half_written_chunk(full_store, ride_ref, monkeypatch):
-    # a crash while writing chunk 2: a partial temporary file, no chunk_000002.npz
-    (full_store / "chunk_000002.npz").unlink()
-    real_savez = np.savez
+    # a crash while writing chunk 2: its data written, the disk gone before its record
+    from maglev_jax.sweep import _store
 
-    def crash_half_way(f, **arrays):
-        real_savez(f, **arrays)
-        f.truncate(f.tell() // 2)
+    record_file(full_store, 2).unlink()
+    real_write = _store._ChunkWriter.write
+
+    def crash_before_the_record(self, i, arrays):
+        for name, a in arrays.items():
+            self.arrays[name][_store._chunk_slices(self.meta, i)] = 0 * a + 7.0
         raise OSError("disk gone")
 
-    monkeypatch.setattr(np, "savez", crash_half_way)  # the store writes chunks with np.savez
+    monkeypatch.setattr(_store._ChunkWriter, "write", crash_before_the_record)
     with pytest.raises(OSError, match="disk gone"):
         run(store=full_store)
-    monkeypatch.undo()
-    assert sorted(p.name for p in full_store.glob("chunk_*")) == [
-        "chunk_000000.npz",
-        "chunk_000001.npz",
-    ]
-    (full_store / ".tmp-chunk_000002.npz.x.tmp").write_bytes(b"PK\x03\x04 half")  # left over
+    monkeypatch.setattr(_store._ChunkWriter, "write", real_write)
+    assert [t[0] for t in chunk_tags(full_store)] == [0, 1, 3, 4, 5]
+    partial = data_file(full_store, "curve", 2).with_suffix(".abc.partial")
+    partial.write_bytes(b"half")  # a temporary file left by a killed writer
     with pytest.raises(ValueError, match=r"incomplete.*chunks 2: chunk 2: missing"):
         open_store(full_store)
     ds = run(store=full_store)
-    assert ds.attrs["chunks_computed"] == 1 and not list(full_store.glob(".tmp-*"))
-    xr.testing.assert_equal(open_store(full_store), ride_ref)
+    assert ds.attrs["chunks_computed"] == 1 and not partial.exists()
+    xr.testing.assert_equal(open_store(full_store, verify=True), ride_ref)
 
 
 def test_reserved_output_names(tmp_path):
-    with pytest.raises(ValueError, match="reserved"):
-        sweep(lambda speed: {"__chunk__": speed}, {"speed": [1.0]}, progress=False)
+    for name in ("__chunk__", "_sweep"):
+        with pytest.raises(ValueError, match="reserved"):
+            sweep(lambda speed, name=name: {name: speed}, {"speed": [1.0]}, progress=False)
 
 
 # ---- identity of what fn closes over and reads
@@ -305,13 +316,9 @@ def test_two_sweeps_racing_on_a_fresh_store(tmp_path, ride_ref, other_ref, offse
     assert meta["fn"]["qualname"] == {"ride": "ride_case", "other": "other_case"}[won[0]]
     xr.testing.assert_equal(outcome[won[0]], want)
     xr.testing.assert_equal(open_store(store), want)
-    assert chunk_tags(store) == [
-        (f"chunk_{i:06d}.npz", meta["identity_sha256"], i) for i in range(N_CHUNKS)
-    ]
-    assert sorted(p.name for p in store.iterdir()) == [
-        *(f"chunk_{i:06d}.npz" for i in range(N_CHUNKS)),
-        "meta.json",
-    ]
+    assert chunk_tags(store) == [(i, meta["identity_sha256"], i) for i in range(N_CHUNKS)]
+    names = ["_sweep", "curve", "rms", "seed", "speed", "zarr.json"]
+    assert sorted(p.name for p in store.iterdir()) == names  # no lock, nothing of the loser
 
 
 def write_lock(store, **holder):
@@ -378,7 +385,7 @@ def test_another_process_holding_the_lock(tmp_path):
     )
     try:
         deadline = time.monotonic() + 90
-        while not (store / "chunk_000000.npz").exists():
+        while not record_file(store, 0).exists():
             assert child.poll() is None, child.communicate()[1][-3000:]
             assert time.monotonic() < deadline, "the helper never saved chunk 0"
             time.sleep(0.05)

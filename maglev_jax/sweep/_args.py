@@ -127,7 +127,8 @@ def _check_attrs(attrs: Any, reserved) -> dict[str, Any]:
 _RESERVED_ATTRS = frozenset(
     "axis_names axis_sizes n_cases chunk_size batch_size n_chunks n_devices n_processes fn "
     "fn_source_sha256 fn_closure_sha256 fingerprint store wall_time_s compile_time_s "
-    "cases_per_s chunks_loaded chunks_computed jax_version backend watchdog_s".split()
+    "cases_per_s chunks_loaded chunks_computed jax_version backend watchdog_s chunk_block "
+    "store_format n_local_devices".split()
 )
 
 

@@ -1,11 +1,13 @@
-r"""The driver :func:`sweep`: check the arguments, take the store's lock, load finished chunks,
-compile once, compute the rest chunk by chunk under the watchdog, and build the dataset."""
+r"""The driver :func:`sweep`: check the arguments, take the store's lock, find the finished
+chunks, compile once, compute this process's share of the rest chunk by chunk under the watchdog,
+and return the dataset (lazy over the store, or in memory)."""
 
 from __future__ import annotations
 
 import functools
 import os
 import time
+import warnings
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
@@ -22,12 +24,23 @@ from ._args import (
     _check_units,
     _check_units_names,
 )
-from ._devices import _case_mesh, _sync, _to_host
+from ._devices import (
+    _agree_all_ok,
+    _allgather,
+    _broadcast_from_zero,
+    _case_mesh,
+    _multiprocess,
+    _my_chunks,
+    _on_zero,
+    _to_host,
+)
 from ._grid import (
     _batched,
     _check_output_dims,
     _chunk_inputs,
     _chunk_len,
+    _chunk_shape,
+    _chunk_slices,
     _dataset,
     _device_dtypes,
     _device_values,
@@ -37,15 +50,19 @@ from ._grid import (
 from ._identity import _compare_identity, _compare_outputs, _identity
 from ._lock import _acquire_lock, _release_lock
 from ._progress import _advance, _progress_bar
+from ._reader import _lazy_dataset
 from ._store import (
-    _allocate,
+    STORE_FORMAT,
+    _check_arrays,
     _check_new_store_dir,
-    _load_finished,
+    _chunk_name,
+    _ChunkWriter,
     _make_store_dir,
     _read_meta,
     _remove_stale_temporaries,
-    _save_chunk,
-    _write_meta,
+    _scan_chunks,
+    _store_dir_ready,
+    _write_structure,
 )
 from ._watchdog import _WATCHDOG_DEFAULT, _resolve_watchdog, _run_pipelined, _stalled_error
 
@@ -74,11 +91,13 @@ def sweep(
             the chunk and jitted; Python side effects in it run only at trace time.
         axes: ordered dict axis name -> 1-D array of values (bool, integer or finite float; at
             least one value each). Integer axes reach ``fn`` as integers.
-        chunk_size: cases per chunk (>= 1). The compiled batch is ``min(chunk_size, N)`` rounded
-            up to a multiple of ``len(jax.devices())``. Pick it so a chunk's outputs and
+        chunk_size: the most cases per chunk (>= 1); a chunk is a block of the grid (module
+            docstring), and the compiled batch is the block's case count rounded up to a
+            multiple of ``len(jax.local_devices())``. Pick it so a chunk's outputs and
             intermediates fit in device memory; bigger chunks amortise dispatch and file writes.
-        store: directory for a persistent, resumable store (see the module docstring), or None.
-            The call holds the store's lock ``store/.lock`` while it runs.
+        store: directory of a persistent, resumable zarr store (module docstring, "Store"), or
+            None. The call holds the store's lock ``store/.lock`` while it runs. With a store
+            the returned dataset is lazy over it; without one it is in memory.
         progress: show a tqdm progress bar over cases.
         units: dict name -> unit string (e.g. ``{"speed": "m/s", "carbody_acc_rms": "m/s^2"}``)
             for axes and outputs, stored as ``attrs["units"]``.
@@ -103,7 +122,8 @@ def sweep(
         differing field for a store that holds another sweep (``'fn closure/globals'`` for other
         closure or global values), and for a closure value that cannot be hashed without
         ``fingerprint=``; :class:`SweepStoreLockedError` while another writer holds the store;
-        :class:`SweepStalledError` when a chunk takes longer than ``watchdog_s``.
+        :class:`SweepStalledError` when a chunk takes longer than ``watchdog_s``; on the other
+        processes of a multi-process sweep, RuntimeError naming the process that failed.
     """
     t_start = time.perf_counter()
     _check_fn(fn)
@@ -129,19 +149,21 @@ def sweep(
 
     # identity, with the closure/globals hash only for a store: once per call, not per chunk
     ident = _identity(fn, axes, chunk_size, fingerprint, dependencies=path is not None)
-    is_writer = jax.process_index() == 0
 
     lock = None
-    if path is not None and is_writer:
-        _make_store_dir(path)
-        lock = _acquire_lock(path)
+    if path is not None:  # one writer per store: process 0 holds the lock for all processes
+
+        def take_lock():
+            _make_store_dir(path)
+            return _acquire_lock(path)
+
+        lock = _on_zero("taking the store's lock", take_lock)
     try:
         return _sweep_locked(
             fn,
             axes,
             ident,
             path,
-            is_writer,
             progress=progress,
             units=units,
             user_attrs=user_attrs,
@@ -155,65 +177,98 @@ def sweep(
 
 
 def _sweep_locked(
-    fn, axes, ident, path, is_writer, *, progress, units, user_attrs, on_chunk, watchdog, t_start
+    fn, axes, ident, path, *, progress, units, user_attrs, on_chunk, watchdog, t_start
 ):
-    """The body of :func:`sweep`, run while this writer holds the store's lock: resume from the
-    store, compile once if anything is left, record the metadata, compute the chunks left."""
+    """The body of :func:`sweep`, run while process 0 holds the store's lock: resume from the
+    store, compile once if anything is left, record the metadata, compute this process's share of
+    the chunks left, and return the dataset (lazy over the store, or in memory without one)."""
     names = tuple(axes)
     n_cases, n_chunks = ident["n_cases"], ident["n_chunks"]
-    stored, outputs, results, done = _resume(path, ident, units, names, is_writer)
+    is_writer = jax.process_index() == 0
+    stored, done = None, np.zeros(n_chunks, dtype=bool)
+    if path is not None:
+        found = _on_zero("checking the store", lambda: _resume(path, ident, units, names))
+        if found is not None:
+            stored, done = found
+        done = _broadcast_from_zero(done.astype(np.int32)).astype(bool)
     n_loaded = int(done.sum())
+    todo = [int(i) for i in np.flatnonzero(~done)]
 
     mesh, in_sharding = _case_mesh()
-    n_devices = mesh.size
-    batch = -(-min(ident["chunk_size"], n_cases) // n_devices) * n_devices
+    block_cases = _chunk_len(ident, 0)  # the first block is a whole one
+    batch = -(-block_cases // mesh.size) * mesh.size
     compiled, compile_time = None, 0.0
-    if n_loaded < n_chunks:  # compile once, only if something is left to compute
-        compiled, compile_time, current = _compile(fn, axes, batch, in_sharding)
-        _check_output_dims(current, names)
-        if path is not None:
-            _compare_outputs(path, outputs, current)
-        _check_units_names(units, names, [o["name"] for o in current])
-        if outputs is None:
-            outputs = current
-            results = _allocate(outputs, n_cases)
-    assert outputs is not None and results is not None
+    outputs = stored["outputs"] if stored is not None else None
+    if todo:  # compile once, only if something is left to compute
+        compiled, compile_time, outputs = _compile(fn, axes, batch, in_sharding)
+        _check_output_dims(outputs, names)
+        _check_units_names(units, names, [o["name"] for o in outputs])
+    assert outputs is not None
+    meta = {**ident, "outputs": outputs, "units": units, "attrs": user_attrs}
     if path is not None:
-        # Written only once fn has traced, so meta.json always names the outputs; units and
-        # attrs are presentation, refreshed by every call.
-        meta = {**ident, "outputs": outputs, "units": units, "attrs": user_attrs}
-        if is_writer and meta != stored:
-            _write_meta(path, meta)
-        _sync("maglev_jax.sweep: meta")
 
-    todo = [int(i) for i in np.flatnonzero(~done)]
-    loaded_cases = sum(
-        _chunk_len(int(i), ident["chunk_size"], n_cases) for i in np.flatnonzero(done)
-    )
-    device_values = _device_values(axes)
+        def write_structure():
+            if stored is not None:
+                _compare_outputs(path, stored["outputs"], outputs)
+            if meta != stored:  # created once fn has traced; units and attrs refreshed
+                _write_structure(path, meta, stored)
+
+        _on_zero("writing the store's metadata", write_structure)
+        if not is_writer:
+            _store_dir_ready(path)
+
+    mine = _my_chunks(todo)
+    multi = _multiprocess()
+    loaded_cases = sum(_chunk_len(ident, i) for i in np.flatnonzero(done))
+    results = _allocate(axes, outputs) if path is None and not multi else None
+    local = {} if path is None and multi else None  # a process's own chunks, gathered later
+    writer = _ChunkWriter(path, meta) if path is not None and mine else None
+    bar_total = sum(_chunk_len(ident, i) for i in mine) if multi else n_cases
+    desc = f"sweep (process 0 of {jax.process_count()})" if multi else "sweep"
     t_loop = time.perf_counter()
-    with _progress_bar(n_cases, loaded_cases, enabled=progress and is_writer) as bar:
-        sink = _ChunkSink(ident, results, path, is_writer, bar, on_chunk, n_saved=n_loaded)
-        _run_pipelined(
-            todo,
-            inputs=functools.partial(_chunk_inputs, device_values, ident, batch, in_sharding),
-            compute=functools.partial(_compute_chunk, compiled, outputs),
-            finish=sink.finish,
-            watchdog_s=watchdog,
-            stalled=lambda i, waited: _stalled_error(
-                i, n_chunks, waited, watchdog, path, sink.n_saved
-            ),
+    error = None
+    with _progress_bar(
+        bar_total, 0 if multi else loaded_cases, enabled=progress and is_writer, desc=desc
+    ) as bar:
+        sink = _ChunkSink(
+            ident,
+            outputs,
+            writer=writer,
+            results=results,
+            local=local,
+            bar=bar,
+            on_chunk=on_chunk,
+            n_saved=n_loaded,
         )
+        try:
+            _run_pipelined(
+                mine,
+                inputs=functools.partial(
+                    _chunk_inputs, _device_values(axes), ident, batch, in_sharding
+                ),
+                compute=functools.partial(_compute_chunk, compiled, outputs),
+                finish=sink.finish,
+                watchdog_s=watchdog,
+                stalled=lambda i, waited: _stalled_error(
+                    i, n_chunks, waited, watchdog, path, sink.n_saved
+                ),
+            )
+        except BaseException as exc:
+            error = exc
+    _agree_all_ok(error)  # every process has written its chunks (the last collective)
+    if multi and path is None:
+        results = _gather_results(ident, axes, outputs, todo, local)
     loop_time = time.perf_counter() - t_loop
-    _sync("maglev_jax.sweep: done")
 
     computed_cases = n_cases - loaded_cases
     run_attrs = {
         **_identity_attrs(ident, axes),
         "batch_size": batch,
-        "n_devices": n_devices,
+        "n_devices": jax.device_count(),
+        "n_local_devices": mesh.size,
         "n_processes": jax.process_count(),
         "store": os.fspath(path) if path is not None else "",
+        "store_format": STORE_FORMAT if path is not None else "",
         "wall_time_s": time.perf_counter() - t_start,
         "compile_time_s": compile_time,
         "cases_per_s": computed_cases / loop_time if computed_cases and loop_time > 0 else 0.0,
@@ -224,32 +279,66 @@ def _sweep_locked(
         "watchdog_s": watchdog if watchdog is not None else 0.0,
         **user_attrs,
     }
+    if path is not None:
+        ds = _lazy_dataset(path, meta, axes)
+        ds.attrs = run_attrs
+        return ds
     return _dataset(axes, outputs, results, units, run_attrs)
 
 
-def _resume(path, ident, units, names, is_writer):
-    """Refuse a foreign store and load the chunks it has already finished.
+def _resume(path, ident, units, names):
+    """Process 0: refuse a foreign store and find the chunks it has already finished.
 
-    Returns ``(stored meta or None, outputs or None, results or None, mask of loaded chunks)``;
-    outputs and results are None until ``fn`` has traced once (no store, or no meta.json yet)."""
-    stored = None
-    outputs: list[dict] | None = None
-    results: dict[str, np.ndarray] | None = None
+    Returns ``(stored meta or None, mask of finished chunks)``. Every finished chunk's data is
+    read back and checked against its record; an unusable chunk is recomputed with a
+    RuntimeWarning."""
+    stored = _read_meta(path) if path.is_dir() else None
     done = np.zeros(ident["n_chunks"], dtype=bool)
-    if path is not None:
-        stored = _read_meta(path) if path.is_dir() else None
-        if stored is not None:
-            _compare_identity(path, stored, ident)
-            outputs = stored.get("outputs")
-        elif is_writer:
-            _check_new_store_dir(path)
-        if is_writer:
-            _remove_stale_temporaries(path)
-        if outputs is not None:
-            _check_units_names(units, names, [o["name"] for o in outputs])
-            results = _allocate(outputs, ident["n_cases"])
-            done = _load_finished(path, outputs, results, ident, is_writer)
-    return stored, outputs, results, done
+    if stored is None:
+        _check_new_store_dir(path)
+    else:
+        _compare_identity(path, stored, ident)
+    _remove_stale_temporaries(path)
+    if stored is not None:
+        _check_arrays(path, stored)
+        _check_units_names(units, names, [o["name"] for o in stored["outputs"]])
+        for i, reason in enumerate(_scan_chunks(path, stored, verify_data=True)):
+            if reason is None:
+                done[i] = True
+            elif reason != "missing":
+                warnings.warn(
+                    f"sweep store {_chunk_name(path, i)} is unusable ({reason}); recomputing it",
+                    RuntimeWarning,
+                    stacklevel=5,
+                )
+    return stored, done
+
+
+def _allocate(axes, outputs) -> dict[str, np.ndarray]:
+    sizes = tuple(v.size for v in axes.values())
+    return {o["name"]: np.empty(sizes + tuple(o["shape"]), o["dtype"]) for o in outputs}
+
+
+def _gather_results(ident, axes, outputs, todo, local):
+    """A multi-process sweep without a store: every process's chunks to every process (the
+    whole result in memory, on each process)."""
+    n_proc = jax.process_count()
+    n_max = -(-len(todo) // n_proc)
+    cap = _chunk_len(ident, 0)
+    results = _allocate(axes, outputs)
+    for o in outputs:
+        k, shape = o["name"], tuple(o["shape"])
+        packed = np.zeros((n_max, cap, *shape), o["dtype"])
+        for j, i in enumerate(_my_chunks(todo)):
+            a = local[i][k]
+            packed[j, : a.shape[0]] = a
+        gathered = _allgather(packed)
+        for p in range(n_proc):
+            for j, i in enumerate(todo[p::n_proc]):
+                n = _chunk_len(ident, i)
+                block = gathered[p, j, :n].reshape(_chunk_shape(ident, i) + shape)
+                results[k][_chunk_slices(ident, i)] = block
+    return results
 
 
 def _compile(fn, axes, batch, in_sharding):
@@ -274,23 +363,32 @@ def _compute_chunk(compiled, outputs, job_input: tuple[int, list]) -> dict[str, 
 
 
 class _ChunkSink:
-    """Takes each computed chunk: into the results, into the store (writer only), onto the
-    progress bar, then ``on_chunk``; counts the chunks saved for the watchdog's message."""
+    """Takes each computed chunk: into the store (``writer``), into the in-memory grid
+    (``results``), or, on a process of a multi-process sweep without a store, into ``local``
+    (chunk index -> flat arrays, gathered at the end); then onto the progress bar and to
+    ``on_chunk``. Counts the chunks saved for the watchdog's message."""
 
-    def __init__(self, ident, results, path, is_writer, bar, on_chunk, *, n_saved: int):
-        self.chunk_size, self.n_cases = ident["chunk_size"], ident["n_cases"]
-        self.n_chunks, self.identity = ident["n_chunks"], ident["identity_sha256"]
-        self.results, self.path, self.is_writer = results, path, is_writer
+    def __init__(self, ident, outputs, *, writer, results, local, bar, on_chunk, n_saved):
+        self.ident, self.outputs = ident, outputs
+        self.writer, self.results, self.local = writer, results, local
         self.bar, self.on_chunk, self.n_saved = bar, on_chunk, n_saved
 
     def finish(self, i: int, arrays: dict[str, np.ndarray]) -> None:
-        lo = i * self.chunk_size
-        n = _chunk_len(i, self.chunk_size, self.n_cases)
-        for k, a in arrays.items():
-            self.results[k][lo : lo + n] = a
-        if self.path is not None and self.is_writer:
-            _save_chunk(self.path, i, arrays, self.identity)
+        if self.local is not None:
+            self.local[i] = arrays
+        else:
+            shape = _chunk_shape(self.ident, i)
+            blocks = {
+                o["name"]: arrays[o["name"]].reshape(shape + tuple(o["shape"]))
+                for o in self.outputs
+            }
+            if self.writer is not None:
+                self.writer.write(i, blocks)
+            else:
+                slices = _chunk_slices(self.ident, i)
+                for k, a in blocks.items():
+                    self.results[k][slices] = a
         self.n_saved += 1
-        _advance(self.bar, i, self.n_chunks, n)
+        _advance(self.bar, i, self.ident["n_chunks"], _chunk_len(self.ident, i))
         if self.on_chunk is not None:
-            self.on_chunk(i, self.n_chunks)
+            self.on_chunk(i, self.ident["n_chunks"])

@@ -1,9 +1,10 @@
 r"""The grid of cases: the per-case function batched with ``vmap`` and checked at trace time, the
-chunks' input columns (row-major flat index, last chunk padded), and the result
-``xarray.Dataset``."""
+chunks (rectangular blocks of the grid, row-major within and between them), their input columns
+(padded to the compiled batch), and the result ``xarray.Dataset``."""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Mapping
 from typing import Any
 
@@ -12,8 +13,42 @@ import jax.numpy as jnp
 import numpy as np
 
 
-def _chunk_len(i: int, chunk_size: int, n_cases: int) -> int:
-    return min(chunk_size, n_cases - i * chunk_size)
+def _block_shape(sizes: tuple[int, ...], chunk_size: int) -> tuple[int, ...]:
+    """The chunk's block of the grid: the last axes whole while their product fits in
+    ``chunk_size``, then a run of the next axis, 1 along the axes before it (at most
+    ``chunk_size`` cases)."""
+    block = [1] * len(sizes)
+    inner = 1
+    for j in reversed(range(len(sizes))):
+        if inner * sizes[j] <= chunk_size:
+            block[j] = sizes[j]
+            inner *= sizes[j]
+        else:
+            block[j] = max(1, chunk_size // inner)
+            break
+    return tuple(block)
+
+
+def _block_grid(sizes, block) -> tuple[int, ...]:
+    return tuple(-(-s // b) for s, b in zip(sizes, block, strict=True))
+
+
+def _chunk_slices(ident: dict, i: int) -> tuple[slice, ...]:
+    """Chunk ``i``'s block as slices of the grid (edge blocks are cut at the grid's end)."""
+    sizes, block = ident["axes"]["sizes"], ident["block"]
+    index = np.unravel_index(i, _block_grid(sizes, block))
+    return tuple(
+        slice(int(k) * b, min((int(k) + 1) * b, s))
+        for k, b, s in zip(index, block, sizes, strict=True)
+    )
+
+
+def _chunk_shape(ident: dict, i: int) -> tuple[int, ...]:
+    return tuple(s.stop - s.start for s in _chunk_slices(ident, i))
+
+
+def _chunk_len(ident: dict, i: int) -> int:
+    return math.prod(_chunk_shape(ident, i))
 
 
 def _device_dtypes(axes: dict[str, np.ndarray]) -> list[np.dtype]:
@@ -26,17 +61,17 @@ def _device_values(axes: dict[str, np.ndarray]) -> list[np.ndarray]:
 
 
 def _chunk_inputs(device_values, ident, batch, in_sharding, i: int) -> tuple[int, list]:
-    """Chunk ``i``'s case count and input arrays (one column per axis, ``batch`` long), made in
-    the calling thread so that its JAX config (e.g. a ``jax.enable_x64`` context, which is
-    thread-local) applies."""
-    chunk_size, n_cases = ident["chunk_size"], ident["n_cases"]
-    sizes = tuple(ident["axes"]["sizes"])
-    lo = i * chunk_size
-    n = _chunk_len(i, chunk_size, n_cases)
-    flat = np.arange(lo, lo + batch)
-    flat[n:] = lo + n - 1  # pad by repeating the chunk's last case
-    index = np.unravel_index(flat, sizes)
-    columns = [vals[idx] for vals, idx in zip(device_values, index, strict=True)]
+    """Chunk ``i``'s case count and input arrays (one column per axis, ``batch`` long; the cases
+    of the block row-major, padded by repeating the last), made in the calling thread so that its
+    JAX config (e.g. a ``jax.enable_x64`` context, which is thread-local) applies."""
+    slices = _chunk_slices(ident, i)
+    shape = tuple(s.stop - s.start for s in slices)
+    n = math.prod(shape)
+    flat = np.minimum(np.arange(batch), n - 1)  # pad by repeating the chunk's last case
+    local = np.unravel_index(flat, shape)
+    columns = [
+        vals[s.start + idx] for vals, s, idx in zip(device_values, slices, local, strict=True)
+    ]
     args = [
         jax.make_array_from_callback((batch,), in_sharding, lambda s, c=c: c[s]) for c in columns
     ]
@@ -70,10 +105,10 @@ def _batched(fn: Callable, names: tuple[str, ...], out_spec: dict) -> Callable:
                 raise ValueError(
                     f"fn's output {k!r} clashes with the axis of the same name; rename the output"
                 )
-            if k.startswith("__") and k.endswith("__"):
+            if (k.startswith("__") and k.endswith("__")) or k == "_sweep":
                 raise ValueError(
-                    f"fn's output {k!r}: names of the form __name__ are reserved for the store's "
-                    "own records; rename the output"
+                    f"fn's output {k!r}: '_sweep' and names of the form __name__ are reserved for "
+                    "the store's own records; rename the output"
                 )
             try:
                 result[k] = jnp.asarray(v)
@@ -112,7 +147,6 @@ def _check_output_dims(outputs: list[dict], axis_names) -> None:
 def _dataset(axes, outputs, results, units, attrs):
     import xarray as xr
 
-    sizes = tuple(v.size for v in axes.values())
     names = tuple(axes)
     coords = {n: ((n,), v, {"units": units[n]} if n in units else {}) for n, v in axes.items()}
     data_vars = {}
@@ -120,7 +154,7 @@ def _dataset(axes, outputs, results, units, attrs):
         k = o["name"]
         dims = names + tuple(f"{k}_dim{i}" for i in range(len(o["shape"])))
         var_attrs = {"units": units[k]} if k in units else {}
-        data_vars[k] = (dims, results[k].reshape(sizes + tuple(o["shape"])), var_attrs)
+        data_vars[k] = (dims, results[k], var_attrs)
     return xr.Dataset(data_vars=data_vars, coords=coords, attrs=attrs)
 
 
@@ -131,6 +165,7 @@ def _identity_attrs(ident: dict, axes: dict[str, np.ndarray]) -> dict[str, Any]:
         "n_cases": ident["n_cases"],
         "chunk_size": ident["chunk_size"],
         "n_chunks": ident["n_chunks"],
+        "chunk_block": list(ident["block"]),
         "fn": f"{ident['fn']['module']}:{ident['fn']['qualname']}",
         "fn_source_sha256": ident["fn"]["source_sha256"] or "",
         "fn_closure_sha256": ident["fn"].get("closure_sha256") or "",

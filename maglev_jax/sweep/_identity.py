@@ -23,6 +23,7 @@ import jax
 import numpy as np
 
 from ._args import _short
+from ._grid import _block_grid, _block_shape
 from ._store import STORE_FORMAT, _check_format
 
 
@@ -299,6 +300,7 @@ def _identity_sha256(m: dict) -> str:
         "axes": {k: axes.get(k) for k in ("names", "dtypes", "sizes")},
         "axes_sha256": m.get("axes_sha256"),
         "chunk_size": m.get("chunk_size"),
+        "block": m.get("block"),
         "n_cases": m.get("n_cases"),
         "n_chunks": m.get("n_chunks"),
     }
@@ -308,6 +310,8 @@ def _identity_sha256(m: dict) -> str:
 
 def _identity(fn, axes, chunk_size, fingerprint, *, dependencies: bool) -> dict[str, Any]:
     n_cases = math.prod(v.size for v in axes.values())
+    sizes = tuple(int(v.size) for v in axes.values())
+    block = _block_shape(sizes, chunk_size)
     fn_ident = _fn_identity(fn)
     # only a store needs it (and only a store refuses what cannot be hashed)
     fn_ident["closure_sha256"] = _dependency_sha256(fn, fingerprint) if dependencies else None
@@ -323,8 +327,9 @@ def _identity(fn, axes, chunk_size, fingerprint, *, dependencies: bool) -> dict[
         },
         "axes_sha256": _axes_hash(axes),
         "chunk_size": chunk_size,
+        "block": list(block),
         "n_cases": n_cases,
-        "n_chunks": -(-n_cases // chunk_size),
+        "n_chunks": math.prod(_block_grid(sizes, block)),
     }
     ident["identity_sha256"] = _identity_sha256(ident)
     return ident
@@ -362,7 +367,7 @@ def _compare_identity(path: Path, stored: dict, current: dict) -> None:
         )
     if stored.get("identity_sha256") != current["identity_sha256"]:
         raise ValueError(
-            f"store {str(path)!r}: meta.json's identity_sha256 does not match its fields (edited "
+            f"store {str(path)!r}: the stored identity_sha256 does not match its fields (edited "
             "by hand?); use a new store path for this sweep"
         )
 

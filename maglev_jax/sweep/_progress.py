@@ -5,7 +5,7 @@ module docstring, "Progress")."""
 from __future__ import annotations
 
 
-def _progress_bar(n_cases: int, loaded_cases: int, *, enabled: bool):
+def _progress_bar(n_cases: int, loaded_cases: int, *, enabled: bool, desc: str = "sweep"):
     """The bar (a context manager); a disabled bar accepts the same calls and shows nothing."""
     from tqdm.auto import tqdm
 
@@ -13,7 +13,7 @@ def _progress_bar(n_cases: int, loaded_cases: int, *, enabled: bool):
         total=n_cases,
         initial=loaded_cases,
         unit="case",
-        desc="sweep",
+        desc=desc,
         disable=not enabled,
         dynamic_ncols=True,
     )

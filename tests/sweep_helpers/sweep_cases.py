@@ -9,9 +9,10 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-#: speed in m/s x roughness seed: 12 cases; CHUNK=5 gives 3 chunks, the last one padded.
+#: speed in m/s x roughness seed: 12 cases; CHUNK=3 gives blocks of (1 speed, 3 seeds): 6 chunks,
+#: every second one an edge block of 1 case (padded to the batch of 3).
 AXES = {"speed": np.array([20.0, 35.0, 50.0]), "seed": np.arange(4)}
-CHUNK = 5
+CHUNK = 3
 UNITS = {"speed": "m/s", "rms": "m/s^2", "curve": "m/s^2"}
 
 
