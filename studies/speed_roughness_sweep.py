@@ -29,7 +29,7 @@ import numpy as np
 from maglev_jax import guideway, lti, plotting, ride, study
 from maglev_jax.models import heave2dof
 from maglev_jax.study import check, ours_only
-from maglev_jax.sweep import sweep
+from maglev_jax.sweep import STORE_FORMAT, sweep
 
 STUDY = study.Study("speed_roughness_sweep", paper="ga", kind="sweep", order=4)
 
@@ -113,9 +113,11 @@ def run(args) -> dict:
         jax.random.key(0), length, DX, SIGMA, MODULE_LENGTH
     ).averaged(PAD_LENGTH).sample(float(speeds.max()), args.dt, n_steps)
 
-    # one store per grid and settings, so that runs with other settings never clash with it
+    # one store per grid and settings, so that runs with other settings never clash with it; the
+    # store format in the name, so that a results folder of an older format is not refused
     grid = f"{speeds.size}x{seeds.size}_T{args.t_end:g}s_dt{1e3 * args.dt:g}ms"
-    store = args.out / "sweep" / f"{grid}_settle{args.t_settle:g}s"
+    fmt = STORE_FORMAT.rsplit("/", 1)[-1]
+    store = args.out / "sweep" / f"{grid}_settle{args.t_settle:g}s_format{fmt}"
     t0 = time.perf_counter()
     ds = sweep(
         case,

@@ -422,3 +422,28 @@ def test_thread_local_jax_config_reaches_the_chunks():
         )
     assert ds["y"].dtype == np.float32
     np.testing.assert_array_equal(ds["y"].values, 2.0 * np.arange(5.0))
+
+
+def test_store_streams_in_bounded_memory(tmp_path):
+    # 100 000 cases x 64 float64 = 51 MB of outputs; with a store only a few chunks are held
+    import tracemalloc
+
+    axes = {"k2": np.linspace(1e5, 1e6, 200), "c2": np.linspace(1e3, 1e5, 500)}
+
+    def case(k2, c2):
+        return {"h": jnp.sin(k2 * 1e-6 * jnp.arange(64.0)) + c2}
+
+    peaks = {}
+    for where in ("store", "memory"):
+        tracemalloc.start()
+        store = tmp_path / "store" if where == "store" else None
+        ds = sweep(case, axes, chunk_size=5000, store=store, progress=False)
+        peaks[where] = tracemalloc.get_traced_memory()[1]
+        tracemalloc.stop()
+        if where == "store":
+            assert not isinstance(ds["h"].variable._data, np.ndarray)  # lazy over the store
+            np.testing.assert_allclose(
+                ds["h"].isel(k2=17, c2=401).values, case(axes["k2"][17], axes["c2"][401])["h"]
+            )
+    assert peaks["memory"] > 51e6  # the whole result, in memory
+    assert peaks["store"] < 20e6, peaks  # a chunk is 2.6 MB; about 3 are alive at a time
