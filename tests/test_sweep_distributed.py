@@ -76,6 +76,10 @@ def test_two_processes_with_a_store_equal_one(tmp_path, reference):
     assert all(not isinstance(v.variable._data, np.ndarray) for v in zarr_ds.data_vars.values())
     xr.testing.assert_allclose(zarr_ds[["rms", "curve"]], reference, rtol=1e-12, atol=1e-15)
     assert zarr_ds["rms"].attrs["units"] == "m/s^2" and zarr_ds.attrs["n_chunks"] == N_CHUNKS
+    assert launch_two("store", out, store) == 0  # a finished store: both processes load it
+    for p in results(out):
+        assert_matches(p, reference)
+        assert p["attrs"]["chunks_loaded"] == N_CHUNKS and p["computed"].size == 0
 
 
 def test_two_processes_without_a_store_gather_in_memory(tmp_path, reference):

@@ -191,6 +191,8 @@ def _sweep_locked(
         if found is not None:
             stored, done = found
         done = _broadcast_from_zero(done.astype(np.int32)).astype(bool)
+        if not is_writer:  # process 0 has checked it; the others need its outputs
+            stored = _read_meta(path)
     n_loaded = int(done.sum())
     todo = [int(i) for i in np.flatnonzero(~done)]
 
