@@ -25,7 +25,7 @@ r"""Benchmark: ``maglev_jax.sweep`` on several processes and at a million cases,
     (512 B per case, 512 MB uncompressed). The closed form, not ``heave2dof.freqresp_guideway``:
     that path balances A in a 40-step ``fori_loop`` whose body XLA's cost analysis would count
     once, spoiling (c)'s FLOP count. It runs in a child process (``chunk_size`` 20 000,
-    no progress bar), so the peak resident set size (``ru_maxrss`` at its end) is the sweep's
+    no progress bar), so the peak resident set size (Linux's ``VmHWM`` at its end) is the sweep's
     own; the acceptance limit is 1500 MB (MB = 10⁶ bytes). Then this process times
     ``open_store`` and the growth of its resident memory while opening (it must not load the
     data), compares three cases read from the store with an independent numpy evaluation of the
@@ -174,8 +174,16 @@ def numpy_transmissibility(params: heave2dof.Params, k2: float, c2: float, f_hz)
 
 
 def _peak_rss_mb() -> float:
-    """This process's peak resident set size [MB]: ``ru_maxrss`` is KiB on Linux, bytes on
-    macOS."""
+    """This process's peak resident set size [MB]: Linux's ``VmHWM`` (of this program's own
+    address space: ``ru_maxrss`` also counts the parent's pages at the fork, so a child of a big
+    process, e.g. a test worker, would report the parent's size), else ``ru_maxrss`` (KiB on
+    Linux, bytes on macOS)."""
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) * 1024 / 1e6
+    except (OSError, ValueError, IndexError):
+        pass
     scale = 1 if sys.platform == "darwin" else 1024
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * scale / 1e6
 
