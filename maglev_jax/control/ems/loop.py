@@ -381,19 +381,23 @@ class EMSBlock(ParamModule):
     def _measured(self, gap, magnet_acc) -> jax.Array:
         return jnp.stack([gap - self.magnet.z0, magnet_acc])
 
-    def voltage(self, y_block, gap, magnet_acc) -> jax.Array:
+    def voltage(self, y_block, gap, magnet_acc, measured_gap=None) -> jax.Array:
         r"""Coil voltage v = R i_eq + Δv [V], Δv = C_k ξ + D_k (g − z0, ẍ) the :func:`controller`
-        fed by the gap ``gap`` [m] and the magnet's acceleration ``magnet_acc`` [m/s², up]."""
+        fed by the gap ``gap`` [m] (or the sensor's ``measured_gap`` [m], e.g. delayed, where
+        given) and the magnet's acceleration ``magnet_acc`` [m/s², up]."""
         k = controller(self.ctrl)
-        dv = (k.C @ y_block[1:] + k.D @ self._measured(gap, magnet_acc))[0]
+        sensed = gap if measured_gap is None else measured_gap
+        dv = (k.C @ y_block[1:] + k.D @ self._measured(sensed, magnet_acc))[0]
         return self.magnet.R * equilibrium_current(self.magnet, self.mass) + dv
 
-    def rhs(self, y_block, gap, magnet_acc) -> jax.Array:
+    def rhs(self, y_block, gap, magnet_acc, measured_gap=None) -> jax.Array:
         r"""The block's derivatives (6,) = (ψ̇ [V = Wb/s], ξ̇): ψ̇ = v − R i (eq. 7 in flux form),
         ξ̇ = A_k ξ + B_k (g − z0, ẍ) (the observer, eq. 16 as read in the module docstring), for
-        the gap ``gap`` [m] and the magnet's acceleration ``magnet_acc`` [m/s², up]."""
+        the gap ``gap`` [m] and the magnet's acceleration ``magnet_acc`` [m/s², up]. The
+        controller reads ``measured_gap`` [m] where given (a sensor with its own dynamics, e.g.
+        a delay; the coil current still follows the true gap), else ``gap``."""
         k = controller(self.ctrl)
-        u = self._measured(gap, magnet_acc)
+        u = self._measured(gap if measured_gap is None else measured_gap, magnet_acc)
         dv = (k.C @ y_block[1:] + k.D @ u)[0]
         voltage = self.magnet.R * equilibrium_current(self.magnet, self.mass) + dv
         dxi = k.A @ y_block[1:] + k.B @ u
