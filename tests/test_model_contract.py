@@ -35,6 +35,7 @@ EXAMPLES = {
     "eds_takeoff": lambda p: (drives.TakeOff(), None, 0.2),
     "eds_rigid6dof": lambda p: (drives.ConstantSpeed(20.0), None, 0.05),
     "ems_switch": lambda p: (drives.ConstantSpeed(5.0, start=-3.0), None, 0.02),
+    "ems_guideway": lambda p: (drives.Standing(), None, 0.05),
     "transrapid_vertical": lambda p: (
         drives.ConstantSpeed(27.0, start=maglev_jax.models.transrapid_vertical.pass_span(p)[0]),
         None,
@@ -190,7 +191,7 @@ def check_model(mod, example=None) -> None:
 
 def test_every_model_is_found():
     assert set(MODEL_NAMES) >= set(EXAMPLES) | {"active_heave"}
-    assert len(MODEL_NAMES) == 7
+    assert len(MODEL_NAMES) == 8
 
 
 @pytest.mark.parametrize("name", MODEL_NAMES)

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from maglev_jax import lti
+from maglev_jax import drives, lti
 from maglev_jax.control import ems
 from maglev_jax.models import ems_guideway as eg
 
@@ -80,7 +80,7 @@ def test_full_model_equilibrium_is_a_rest_point():
         girder=eg.Girder.simply_supported(25.0, 2e10, 3000.0, [6.0, 12.0, 19.0])
     )
     y0 = eg.equilibrium(p)
-    dy = np.asarray(eg.vector_field(0.0, y0, p))
+    dy = np.asarray(eg.vector_field(0.0, y0, drives.Args(p, drives.Standing(), None)))
     assert np.max(np.abs(dy)) < 1e-9
     out = eg.outputs(0.0, y0, p)
     np.testing.assert_allclose(out["gap"], p.magnet.z0, rtol=1e-12)

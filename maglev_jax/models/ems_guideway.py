@@ -57,12 +57,18 @@ from ..magnets import ems as magnet_ems
 from ..magnets.ems import EMSMagnetParams
 
 __all__ = [
+    "KIND",
+    "OUTPUTS",
     "Girder",
     "Params",
+    "ModalShaker",
     "MAGNET_STATES",
+    "state_names",
     "equilibrium",
+    "initial_state",
     "vector_field",
     "outputs",
+    "run",
     "linearize",
     "poles",
     "damping_ratios",
@@ -71,9 +77,14 @@ __all__ = [
     "reduced_polynomial",
 ]
 
+#: The model contract's kind (docs/contract.md): a time-domain model.
+KIND = "time_domain"
+#: The keys of :func:`outputs`.
+OUTPUTS = ("gap", "current", "force", "rail", "modal")
 #: The states of one magnet, in order.
 MAGNET_STATES = ("x", "v", "psi", "xi1", "xi2", "xi3", "xi4", "xi5", "w")
 _NM = len(MAGNET_STATES)
+_MODEL = "models.ems_guideway"
 
 
 class Girder(ParamModule):
@@ -194,16 +205,48 @@ class Params(ParamModule):
         return EMSBlock(self.magnet, self.ctrl, self.mass)
 
 
+class ModalShaker(ParamModule):
+    r"""A harmonic force on the girder's modes, f_k(t) = a_k sin(2π f t) [N] (the switch paper's
+    case-1 shaker, projected on the modes). Source: EMS switch paper §4.1 (docs/PAPERS.md §5)."""
+
+    amplitude: jax.Array = eqx.field(converter=as_float)
+    """Modal force amplitudes a_k [N], shape (n_modes,) or scalar."""
+    frequency_hz: jax.Array = eqx.field(converter=as_float)
+    """Excitation frequency f [Hz], ≥ 0."""
+
+    def __check_init__(self):
+        check_positive("frequency_hz", self.frequency_hz, allow_zero=True, unit="Hz")
+
+    def __call__(self, t) -> jax.Array:
+        """The modal forces [N] at time ``t`` [s]."""
+        return self.amplitude * jnp.sin(2 * jnp.pi * self.frequency_hz * t)
+
+
+def _check(args) -> drives.Args:
+    return drives.check_args(
+        args, _MODEL, Params, drives=(drives.Standing,), excitation=(None, ModalShaker)
+    )
+
+
 def _params(args) -> Params:
-    p = args.params if isinstance(args, drives.Args) else args
-    if not isinstance(p, Params):
-        raise TypeError(f"args must be drives.Args(Params, ...) or Params; got {type(p).__name__}")
-    return p
+    """The Params of a contract ``args``, or a bare Params (the module's own analysis)."""
+    return args if isinstance(args, Params) else _check(args).params
+
+
+def state_names(params: Params) -> list[str]:
+    """The state vector's names: per magnet j ``MAGNET_STATES`` suffixed ``_j``, then ``q_k``
+    and ``qdot_k`` per mode (no physical units). Source: the state layout of the module
+    docstring."""
+    names = [f"{s}_{j}" for j in range(params.girder.n_magnets) for s in MAGNET_STATES]
+    k = range(params.girder.n_modes)
+    return names + [f"q_{i}" for i in k] + [f"qdot_{i}" for i in k]
 
 
 def equilibrium(p: Params) -> jax.Array:
     """The rest state (module docstring): the girder sagging under the vehicle, every magnet at
-    the target gap, the controller at rest; SI units of the states (``MAGNET_STATES``)."""
+    the target gap, the controller at rest; the states in their SI units (x [m], v [m/s],
+    ψ [Wb], ...; ``MAGNET_STATES``). Source: :meth:`~maglev_jax.control.ems.EMSBlock.equilibrium`
+    and the girder's static modal balance."""
     gd = p.girder
     weight = p.mass * STANDARD_GRAVITY
     k_modal = gd.mass * (2 * jnp.pi * gd.frequency_hz) ** 2
@@ -231,9 +274,12 @@ def _modal_force(args, t, n_modes):
 
 def vector_field(t, y, args) -> jax.Array:
     """dy/dt of the coupled model (module docstring); ``args`` = ``drives.Args(Params,
-    drives.Standing(), excitation)`` with ``excitation`` None or ``t -> modal forces`` [N]
-    (n_modes,), or the Params alone. Units: the states' SI units per second."""
-    p = _params(args)
+    drives.Standing(), excitation)`` with ``excitation`` None or a :class:`ModalShaker` (the
+    contract, docs/contract.md). Units: the states' SI units per second (ẋ [m/s], v̇ [m/s²],
+    ψ̇ [V], ...). Source: the equations of the module docstring (EMS switch
+    paper eqs. 3, 7, 14–16; modal superposition)."""
+    args = _check(args)
+    p = args.params
     gd, block, mg = p.girder, p.block(), p.magnet
     mags, q, qd = _split(p, y)
     r = gd.shapes.T @ q
@@ -254,7 +300,8 @@ def vector_field(t, y, args) -> jax.Array:
 
 def outputs(t, y, args) -> dict[str, jax.Array]:
     """Gaps [m], coil currents [A] and forces [N] per magnet, girder deflection under each
-    magnet [m] (arrays of n_magnets), and the modal coordinates [m]."""
+    magnet [m] (arrays of n_magnets), and the modal coordinates [m]; ``args`` the contract's
+    ``drives.Args`` or the Params alone. Source: the module docstring's equations."""
     p = _params(args)
     mags, q, _ = _split(p, y)
     r = p.girder.shapes.T @ q
@@ -269,16 +316,44 @@ def outputs(t, y, args) -> dict[str, jax.Array]:
     }
 
 
+def initial_state(params: Params, drive=None, excitation=None) -> jax.Array:
+    """The rest state (:func:`equilibrium`) for ``drives.Args(params, drive, excitation)``
+    (``drive`` a ``drives.Standing``; the shaker starts from rest); the states in their SI units
+    (x [m], v [m/s], ψ [Wb], ...). Source: the model contract (docs/contract.md)."""
+    _check(drives.Args(params, drives.Standing() if drive is None else drive, excitation))
+    return equilibrium(params)
+
+
+def run(params: Params, drive=None, excitation=None, *, t1=None, n_save: int, **kwargs):
+    """Simulate from :func:`initial_state` to ``t1`` [s] with ``n_save`` saves of
+    :func:`outputs` (:func:`maglev_jax.simulate.simulate`; ``kwargs`` go to it, e.g.
+    ``solver``, ``rtol``, ``event``). Returns the ``Trajectory``. Source: the model contract
+    (docs/contract.md), diffrax through ``simulate``."""
+    if t1 is None:
+        raise ValueError("run needs t1, the end time [s] (> 0)")
+    from ..simulate import simulate
+
+    drive = drives.Standing() if drive is None else drive
+    args = _check(drives.Args(params, drive, excitation))
+    y0 = initial_state(params, drive, excitation)
+    return simulate(vector_field, y0, t1, args=args, n_save=n_save, outputs=outputs, **kwargs)
+
+
+def _standing(p: Params) -> drives.Args:
+    return drives.Args(p, drives.Standing(), None)
+
+
 def linearize(p: Params) -> jax.Array:
     """The state matrix A [1/s, per the states' units] of the coupled model about
-    :func:`equilibrium` (``jax.jacfwd``; :func:`maglev_jax.lti.linearize`)."""
-    return lti.linearize(vector_field, equilibrium(p), p).A
+    :func:`equilibrium` (``jax.jacfwd``; :func:`maglev_jax.lti.linearize`). Source: the Jacobian
+    linearisation of :func:`vector_field`."""
+    return lti.linearize(vector_field, equilibrium(p), _standing(p)).A
 
 
 def poles(p: Params) -> jax.Array:
     """Eigenvalues [1/s] of :func:`linearize` (complex; ``jnp.linalg.eigvals``). Not to be
     ``vmap``-ed on CPU (batched LAPACK, docs/known-issues.md): map over designs with
-    ``jax.lax.map``."""
+    ``jax.lax.map``. Source: JAX's ``jnp.linalg.eigvals`` (LAPACK geev)."""
     return jnp.linalg.eigvals(linearize(p))
 
 
@@ -341,7 +416,8 @@ class ReducedParams(ParamModule):
 def reduced_state_matrix(p: ReducedParams) -> jax.Array:
     r"""A [1/s] of the reduced case, states (x, ẋ, q, q̇, Δi, w): m ẍ = K_i Δi − K_z Δg,
     M(q̈ + 2ζωq̇ + ω²q) = −(K_i Δi − K_z Δg), L0 Δi̇ = Δv − R Δi + K_i Δġ, Δg = q − x,
-    Δv = k_p Δg_m + k_d Δġ_m with Δg_m = w − Δg, ẇ = (2/τ)(2Δg − w) (module docstring)."""
+    Δv = k_p Δg_m + k_d Δġ_m with Δg_m = w − Δg, ẇ = (2/τ)(2Δg − w) (module docstring).
+    Source: EMS switch paper eqs. 3, 8–9 (the linearised magnet)."""
     c = p.coefficients()
     L0, Ki, Kz, R = c["L0"], c["K_i"], c["K_z"], c["R"]
     m, M = p.mass, p.girder_mass
