@@ -15,10 +15,11 @@ M = 200–3000 kg. The controller's five gains are the design variables; the pre
    Routh–Hurwitz boundary of the closed-form polynomial (``models.ems_guideway``), and the
    linear time domain against the eigenvalues on both sides.
 2. Maps: the largest real part and the smallest damping ratio of the linearised coupled system
-   over the box (one compiled ``jax.lax.map`` of eigen-analyses: ``designs_per_s``); the
-   boundary per mass by root finding on the critical eigenvalue's real part, with its
-   derivative d f* / d M by the implicit-function theorem (autodiff of the eigenvalue) against
-   finite differences of the root.
+   over the box, and over the sensor delay (0.1–4 ms) for the lightest girders (one compiled
+   ``jax.lax.map`` of eigen-analyses: ``designs_per_s``); the boundary per mass by root
+   finding on the critical eigenvalue's real part, with its derivative d f* / d M by the
+   implicit-function theorem (autodiff of the eigenvalue) against finite differences of the
+   root.
 3. Why: the work per cycle of the magnet force on the girder in the critical mode against the
    girder's own damping (energy flows *into* the girder where it is unstable).
 4. Nonlinear confirmation (``simulate``, Tsit5): from a small perturbation on the worst girder of
@@ -38,8 +39,11 @@ M = 200–3000 kg. The controller's five gains are the design variables; the pre
    grid search over the same gains (4 levels each, 1024 designs), counting evaluations; the
    tuned map is recomputed over the whole box.
 
-Writes ``summary.json`` and ``ems_guideway_stability.png`` to ``--out``. Moving vehicles over a
-sequence of spans are not modelled (a periodic system; the map is for a standing vehicle).
+6. Moving at low speed: the magnet crossing two light spans (first mode 40 Hz, 200 kg per
+   magnet, 10 m; ``models.ems_guideway.Spans``) at 10 and 30 km/h, preset and tuned, in the
+   time domain (the maps are for a standing vehicle; a moving one is a time-varying system).
+
+Writes ``summary.json`` and ``ems_guideway_stability.png`` to ``--out``.
 """
 
 from __future__ import annotations
@@ -96,11 +100,25 @@ def sigma_zeta(p: eg.Params, f_hz, mass):
 
 
 @jax.jit
-def stability_map(gains, f_flat, m_flat):
-    """σ and ζ_min over (f, M) pairs, one eigen-analysis each under ``lax.map`` (no vmapped
-    LAPACK)."""
-    p = with_gains(base_params(), gains)
+def stability_map(gains, f_flat, m_flat, tau=TAU):
+    """σ and ζ_min over (f, M) pairs at the sensor delay ``tau`` [s], one eigen-analysis each
+    under ``lax.map`` (no vmapped LAPACK)."""
+    p = with_gains(base_params(), gains).replace(sensor_delay=tau)
     return jax.lax.map(lambda fm: sigma_zeta(p, fm[0], fm[1]), jnp.stack([f_flat, m_flat], 1))
+
+
+def delay_margin(gains, f_ax, mass, delays) -> float:
+    """The largest of ``delays`` [s] (ascending) up to which every girder of ``f_ax`` [Hz] at
+    ``mass`` [kg] is stable (0 if none)."""
+    ok = 0.0
+    for tau in delays:
+        sig, _ = stability_map(
+            jnp.asarray(gains), jnp.asarray(f_ax), jnp.full(len(f_ax), mass), tau
+        )
+        if float(jnp.max(sig)) >= 0:
+            break
+        ok = float(tau)
+    return ok
 
 
 @jax.jit
@@ -242,6 +260,47 @@ def growth_rate(t, x, t_from, window=0.05, linear_below=2e-4):
     if len(peaks) < 3:
         return float("nan")
     return float(np.polyfit(mids, np.log(peaks), 1)[0])
+
+
+MOVING_SPANS = dict(frequency_hz=40.0, modal_mass=200.0, span=10.0, n_spans=2)
+MOVING_KMH = (10.0, 30.0)
+
+
+def moving_runs(p: eg.Params, speeds_kmh, smoke) -> list[dict]:
+    """The magnet crossing a line of light spans (``MOVING_SPANS``: first mode inside the box)
+    at each speed, from 1 m onto the first span to the end of the last (or touchdown)."""
+    cfg = dict(MOVING_SPANS)
+    spans = eg.Spans.from_first_mode(
+        cfg.pop("frequency_hz"), cfg.pop("modal_mass"), cfg.pop("span"), n_spans=cfg["n_spans"]
+    )
+    q = p.replace(girder=spans)
+    out = []
+    for v_kmh in speeds_kmh:
+        v = v_kmh / 3.6
+        length = float(spans.span) * spans.n_spans - 1.0
+        t1 = min(length / v, 1.5 if smoke else 30.0)
+        drive = drives.ConstantSpeed(v, start=1.0)
+
+        def touchdown(t, y, args):
+            return eg.outputs(t, y, args)["gap"][0] - 1e-3
+
+        tr = eg.run(
+            q, drive, t1=t1, n_save=1501, rtol=1e-8, atol=1e-12, max_steps=600_000, event=touchdown
+        )
+        gap = np.asarray(tr.outputs["gap"])[:, 0]
+        gap = gap[np.isfinite(gap)]
+        et = None if tr.event_time is None else float(np.asarray(tr.event_time))
+        touched = et is not None and np.isfinite(et)
+        out.append(
+            {
+                "speed_kmh": v_kmh,
+                "t1_s": t1,
+                "touchdown": bool(touched),
+                "touchdown_s": et if touched else None,
+                "max_gap_change_m": float(np.max(np.abs(gap - float(q.magnet.z0)))),
+            }
+        )
+    return out
 
 
 def reduced_case() -> dict:
@@ -394,6 +453,13 @@ def run(args) -> dict:
     sig1, zeta1 = stability_map(jnp.asarray(g_t), ff, mm)
     sig1, zeta1 = np.asarray(sig1).reshape(F.shape), np.asarray(zeta1).reshape(F.shape)
     s["min_damping_tuned"] = float(zeta1.min())
+    delays = np.geomspace(1e-4, 4e-3, 12 if not args.smoke else 5)
+    s["delay_margin_s"] = {
+        "preset": delay_margin(g0, f_ax, BOX_KG[0], delays),
+        "tuned": delay_margin(g_t, f_ax, BOX_KG[0], delays),
+        "delays_tried_s": delays.tolist(),
+        "mass_kg": BOX_KG[0],
+    }
     s["tuned_unstable_fraction"] = float(np.mean(sig1 > 0))
 
     # ---- the gradient of the smallest damping against finite differences (preset, worst)
@@ -422,6 +488,11 @@ def run(args) -> dict:
     lap("gradient check, tuned map")
     s["nonlinear_worst"] = {
         k: {a: b for a, b in v.items() if a not in ("t", "dq")} for k, v in nl.items()
+    }
+    s["moving"] = {
+        "spans": MOVING_SPANS,
+        "preset": moving_runs(base, MOVING_KMH, args.smoke),
+        "tuned": moving_runs(res.params, MOVING_KMH, args.smoke),
     }
     s["hopf"] = hopf_type(base, m_light, f_star, args.smoke) if f_star is not None else {}
     s["hopf_type"] = s["hopf"].get("type", "none")
@@ -609,6 +680,33 @@ def headline(s: dict) -> list[study.Row]:
                 s["energy_ratio_outside"] > 1 > s["energy_ratio_inside"],
             )
         )
+    dm = s["delay_margin_s"]
+    rows.append(
+        ours_only(
+            "Largest sensor delay with every 200 kg girder of the box stable, preset / tuned",
+            1e3 * dm["tuned"],
+            "ms",
+            paper=f"preset {1e3 * dm['preset']:.2f} ms (grid of delays)",
+        )
+    )
+    mv = s["moving"]
+    held = all(not r["touchdown"] and r["max_gap_change_m"] < 1e-3 for r in mv["tuned"])
+    rows.append(
+        check(
+            "Crossing light spans (40 Hz, 200 kg) at 10 and 30 km/h: the tuned loop holds",
+            "tuned max gap change "
+            + ", ".join(f"{1e3 * r['max_gap_change_m']:.2f}" for r in mv["tuned"])
+            + " mm; preset "
+            + ", ".join(
+                f"touchdown after {r['touchdown_s']:.2f} s"
+                if r["touchdown"]
+                else f"{1e3 * r['max_gap_change_m']:.2f} mm"
+                for r in mv["preset"]
+            ),
+            held,
+            "no touchdown, gap change < 1 mm",
+        )
+    )
     d = s["dzeta_dKzp"]
     rows.append(
         check(

@@ -139,3 +139,46 @@ def test_boundary_gradient_by_the_implicit_function_theorem_matches_finite_diffe
     h = 1e-3 * m0
     fd = (root(m0 + h) - root(m0 - h)) / (2 * h)
     assert abs(slope / fd - 1) < 1e-4, (slope, fd)
+
+
+def test_frozen_vehicle_on_spans_equals_the_single_span_girder():
+    spans = eg.Spans.from_first_mode(30.0, 2500.0, 12.0, offsets=[0.0], n_spans=2)
+    p = eg.Params.korea_urban(girder=spans)
+    x = 17.0  # on the second span, 5 m in
+    frozen = drives.ConstantSpeed(0.0, start=x)
+    single = eg.Params.korea_urban(
+        girder=eg.Girder.simply_supported(12.0, spans.EI, spans.mass_per_length, [x - 12.0], 1)
+    )
+    y_s, y_1 = eg.equilibrium(p, frozen), eg.equilibrium(single)
+    A_s = lti.linearize(eg.vector_field, y_s, drives.Args(p, frozen, None)).A
+    lam_s = np.sort_complex(np.linalg.eigvals(np.asarray(A_s)))
+    lam_1 = np.sort_complex(np.asarray(eg.poles(single)))
+    # span 1's mode is unloaded: one extra pair, the bare girder's; the rest coincide
+    om = 2 * np.pi * 30.0
+    bare = np.array([-0.02 * om + 1j * om * np.sqrt(1 - 0.02**2)])
+    rest = [
+        z
+        for z in lam_s
+        if not np.isclose(z, bare, rtol=1e-9).any()
+        and not np.isclose(z, np.conj(bare), rtol=1e-9).any()
+    ]
+    np.testing.assert_allclose(np.sort_complex(np.array(rest)), lam_1, rtol=1e-8, atol=1e-8)
+    assert float(y_s[len(eg.MAGNET_STATES) + 1]) == pytest.approx(float(y_1[len(eg.MAGNET_STATES)]))
+
+
+def test_slow_crossing_follows_the_quasi_static_moving_load():
+    # a levitated magnet crossing a stiff span slowly: its span's first mode follows the
+    # quasi-static moving-load deflection -P sin(pi x/L)/(M w^2) (Fryba 1972, v -> 0)
+    spans = eg.Spans.from_first_mode(40.0, 5000.0, 10.0, offsets=[0.0], n_spans=2)
+    p = eg.Params.korea_urban(girder=spans)
+    drive = drives.ConstantSpeed(2.0, start=2.0)
+    tr = eg.run(p, drive, t1=3.0, n_save=61, rtol=1e-8, atol=1e-12)
+    t = np.asarray(tr.ts)
+    x = 2.0 + 2.0 * t
+    q1 = np.asarray(tr.outputs["modal"])[:, 0]
+    weight = float(p.mass) * 9.80665
+    k1 = 5000.0 * (2 * np.pi * 40.0) ** 2
+    want = -weight * np.sin(np.pi * x / 10.0) / k1 * (x < 10.0)
+    assert np.max(np.abs(q1 - want)) < 0.02 * np.max(np.abs(want))
+    gap = np.asarray(tr.outputs["gap"])[:, 0]
+    assert np.max(np.abs(gap - p.magnet.z0)) < 2e-4  # levitation held across the joint

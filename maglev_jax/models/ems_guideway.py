@@ -38,8 +38,11 @@ delayed gap instead of the observer, Δv = k_p Δg_meas + k_d Δġ_meas, and the
 written in closed form, for the Routh–Hurwitz check of the eigenvalue analysis
 (:mod:`maglev_jax.models.ems_guideway` tests).
 
-Standing vehicle only: the moving vehicle (magnets crossing a sequence of spans, a periodic
-system) is not modelled here.
+A moving vehicle crosses :class:`Spans` (a line of simply supported spans, each mode's shape
+nonzero on its own span only) at the drive's speed: the shapes at the magnets change with time,
+so the system is time-varying (periodic over a span) and its stability is judged in the time
+domain; the eigen-analysis (:func:`linearize`, :func:`poles`) is for the standing vehicle, or
+for the vehicle frozen at one position (quasi-static).
 """
 
 from __future__ import annotations
@@ -60,6 +63,7 @@ __all__ = [
     "KIND",
     "OUTPUTS",
     "Girder",
+    "Spans",
     "Params",
     "ModalShaker",
     "MAGNET_STATES",
@@ -162,6 +166,94 @@ class Girder(ParamModule):
         """Number of magnets [-]."""
         return int(self.shapes.shape[1])
 
+    def shapes_at(self, t, drive) -> jax.Array:
+        """The shapes at the magnets [-] (fixed: a standing vehicle; ``t`` [s], ``drive``
+        unused). Source: the module docstring's modal superposition."""
+        return self.shapes
+
+
+class Spans(ParamModule):
+    r"""A line of ``n_spans`` identical simply supported spans (``n_modes`` bending modes each)
+    crossed by magnets at ``offsets`` [m] from the vehicle's reference point, which moves as the
+    drive says (the first span starts at x = 0). Mode k of span s has the shape
+    sin(kπ(x − sL)/L) on that span and 0 elsewhere, ω_k = (kπ/L)² √(EI/μ), M_k = μL/2 (Blevins
+    1979, Table 8-1); a magnet off the line (x < 0 or x > n_spans L) loads nothing. The modal
+    coordinates are ordered span by span."""
+
+    span: jax.Array = eqx.field(converter=as_float)
+    """Span length L [m], > 0."""
+    EI: jax.Array = eqx.field(converter=as_float)
+    """Bending stiffness [N·m²], > 0."""
+    mass_per_length: jax.Array = eqx.field(converter=as_float)
+    """Mass per length μ [kg/m], > 0 (the share one line of magnets loads)."""
+    damping: jax.Array = eqx.field(converter=as_float)
+    """Modal damping ratio [-], ≥ 0."""
+    offsets: jax.Array = eqx.field(converter=as_float)
+    """Magnet positions [m] along the vehicle from its reference point, shape (n_magnets,)."""
+    n_spans: int = eqx.field(static=True, default=3)
+    """Number of spans [-] (static)."""
+    modes_per_span: int = eqx.field(static=True, default=1)
+    """Bending modes kept per span [-] (static)."""
+
+    def __check_init__(self):
+        check_positive("span", self.span, unit="m")
+        check_positive("EI", self.EI, unit="N·m²")
+        check_positive("mass_per_length", self.mass_per_length, unit="kg/m")
+        check_positive("damping", self.damping, allow_zero=True)
+        for name in ("n_spans", "modes_per_span"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise ValueError(f"{name} must be an integer >= 1; got {v!r}")
+        if self.offsets.ndim != 1:
+            raise ValueError(f"offsets must be 1-D (one per magnet); got {self.offsets.shape}")
+
+    @classmethod
+    def from_first_mode(cls, frequency_hz, modal_mass, span, offsets=(0.0,), **kw) -> Spans:
+        """Spans whose first mode has ``frequency_hz`` [Hz] and modal mass ``modal_mass`` [kg]
+        (μ = 2M/L, EI = μ (2π f L²/π²)²), length ``span`` [m]; other fields as keywords."""
+        mu = 2 * as_float(modal_mass) / as_float(span)
+        ei = mu * (2 * jnp.pi * as_float(frequency_hz) * as_float(span) ** 2 / jnp.pi**2) ** 2
+        kw.setdefault("damping", 0.02)
+        return cls(span=span, EI=ei, mass_per_length=mu, offsets=offsets, **kw)
+
+    @property
+    def n_modes(self) -> int:
+        """Modal coordinates in all [-]."""
+        return self.n_spans * self.modes_per_span
+
+    @property
+    def n_magnets(self) -> int:
+        """Number of magnets [-]."""
+        return int(self.offsets.shape[0])
+
+    def _k(self):
+        return jnp.tile(jnp.arange(1, self.modes_per_span + 1, dtype=self.span.dtype), self.n_spans)
+
+    @property
+    def frequency_hz(self) -> jax.Array:
+        """Natural frequencies [Hz], shape (n_modes,)."""
+        omega = (self._k() * jnp.pi / self.span) ** 2 * jnp.sqrt(self.EI / self.mass_per_length)
+        return omega / (2 * jnp.pi)
+
+    @property
+    def mass(self) -> jax.Array:
+        """Generalised modal masses μL/2 [kg], shape (n_modes,)."""
+        return jnp.full((self.n_modes,), 0.5 * self.mass_per_length * self.span)
+
+    @property
+    def modal_damping(self) -> jax.Array:
+        """Damping ratios [-], shape (n_modes,)."""
+        return jnp.full((self.n_modes,), self.damping)
+
+    def shapes_at(self, t, drive) -> jax.Array:
+        """The shapes at the magnets at time ``t`` [s] (``drive.position``), (n_modes,
+        n_magnets) [-]. Source: the class docstring."""
+        x = drive.position(t) + self.offsets
+        s = jnp.repeat(jnp.arange(self.n_spans, dtype=x.dtype), self.modes_per_span)
+        local = x[None, :] - s[:, None] * self.span
+        on = (local >= 0) & (local < self.span)
+        return jnp.where(on, jnp.sin(self._k()[:, None] * jnp.pi * local / self.span), 0.0)
+
 
 class Params(ParamModule):
     r"""Magnets, gap controller, carried mass, sensor delay and girder of the coupled model
@@ -172,8 +264,9 @@ class Params(ParamModule):
     """Nested structure: the electromagnet (units on its fields)."""
     ctrl: ControllerParams
     """Nested structure: the gap controller (units on its fields)."""
-    girder: Girder
-    """Nested structure: the girder's modes (units on its fields)."""
+    girder: Girder | Spans
+    """Nested structure: the girder's modes (a standing vehicle's :class:`Girder`, or the
+    :class:`Spans` a moving vehicle crosses; units on its fields)."""
     mass: jax.Array = eqx.field(converter=as_float)
     """Mass each magnet carries [kg], > 0 (default the Korean vehicle's share, 1598 kg)."""
     sensor_delay: jax.Array = eqx.field(converter=as_float)
@@ -224,7 +317,11 @@ class ModalShaker(ParamModule):
 
 def _check(args) -> drives.Args:
     return drives.check_args(
-        args, _MODEL, Params, drives=(drives.Standing,), excitation=(None, ModalShaker)
+        args,
+        _MODEL,
+        Params,
+        drives=(drives.Standing, drives.ConstantSpeed),
+        excitation=(None, ModalShaker),
     )
 
 
@@ -242,16 +339,22 @@ def state_names(params: Params) -> list[str]:
     return names + [f"q_{i}" for i in k] + [f"qdot_{i}" for i in k]
 
 
-def equilibrium(p: Params) -> jax.Array:
-    """The rest state (module docstring): the girder sagging under the vehicle, every magnet at
-    the target gap, the controller at rest; the states in their SI units (x [m], v [m/s],
-    ψ [Wb], ...; ``MAGNET_STATES``). Source: :meth:`~maglev_jax.control.ems.EMSBlock.equilibrium`
-    and the girder's static modal balance."""
+def _modal_damping(gd) -> jax.Array:
+    return gd.modal_damping if isinstance(gd, Spans) else gd.damping
+
+
+def equilibrium(p: Params, drive=None) -> jax.Array:
+    """The rest state (module docstring): the girder sagging under the vehicle (where the
+    ``drive`` puts it at t = 0; default standing), every magnet at the target gap, the
+    controller at rest; the states in their SI units (x [m], v [m/s], ψ [Wb], ...;
+    ``MAGNET_STATES``). Source: :meth:`~maglev_jax.control.ems.EMSBlock.equilibrium` and the
+    girder's static modal balance."""
     gd = p.girder
+    shapes = gd.shapes_at(0.0, drives.Standing() if drive is None else drive)
     weight = p.mass * STANDARD_GRAVITY
     k_modal = gd.mass * (2 * jnp.pi * gd.frequency_hz) ** 2
-    q0 = -(gd.shapes @ jnp.full((gd.n_magnets,), weight)) / k_modal
-    r0 = gd.shapes.T @ q0
+    q0 = -(shapes @ jnp.full((gd.n_magnets,), weight)) / k_modal
+    r0 = shapes.T @ q0
     _, y_block = p.block().equilibrium()
     per = jnp.concatenate([jnp.zeros(2), y_block, jnp.zeros(1)])
     mags = jnp.tile(per, (gd.n_magnets, 1)).at[:, 0].set(r0)
@@ -273,8 +376,9 @@ def _modal_force(args, t, n_modes):
 
 
 def vector_field(t, y, args) -> jax.Array:
-    """dy/dt of the coupled model (module docstring); ``args`` = ``drives.Args(Params,
-    drives.Standing(), excitation)`` with ``excitation`` None or a :class:`ModalShaker` (the
+    """dy/dt of the coupled model (module docstring); ``args`` = ``drives.Args(Params, drive,
+    excitation)`` (``drive`` a ``drives.Standing``, or a ``drives.ConstantSpeed`` over
+    :class:`Spans`) with ``excitation`` None or a :class:`ModalShaker` (the
     contract, docs/contract.md). Units: the states' SI units per second (ẋ [m/s], v̇ [m/s²],
     ψ̇ [V], ...). Source: the equations of the module docstring (EMS switch
     paper eqs. 3, 7, 14–16; modal superposition)."""
@@ -282,7 +386,8 @@ def vector_field(t, y, args) -> jax.Array:
     p = args.params
     gd, block, mg = p.girder, p.block(), p.magnet
     mags, q, qd = _split(p, y)
-    r = gd.shapes.T @ q
+    shapes = gd.shapes_at(t, args.drive)
+    r = shapes.T @ q
     x, v, yb, w = mags[:, 0], mags[:, 1], mags[:, 2:8], mags[:, 8]
     gap = mg.z0 + r - x
     force = jax.vmap(block.force)(yb, gap)
@@ -293,8 +398,8 @@ def vector_field(t, y, args) -> jax.Array:
     dyb = jax.vmap(block.rhs)(yb, gap, acc, measured)
     dmag = jnp.concatenate([v[:, None], acc[:, None], dyb, (a * (2 * dg - w))[:, None]], axis=1)
     omega = 2 * jnp.pi * gd.frequency_hz
-    f = _modal_force(args, t, gd.n_modes) - gd.shapes @ force
-    qdd = f / gd.mass - 2 * gd.damping * omega * qd - omega**2 * q
+    f = _modal_force(args, t, gd.n_modes) - shapes @ force
+    qdd = f / gd.mass - 2 * _modal_damping(gd) * omega * qd - omega**2 * q
     return jnp.concatenate([dmag.reshape(-1), qd, qdd])
 
 
@@ -303,8 +408,9 @@ def outputs(t, y, args) -> dict[str, jax.Array]:
     magnet [m] (arrays of n_magnets), and the modal coordinates [m]; ``args`` the contract's
     ``drives.Args`` or the Params alone. Source: the module docstring's equations."""
     p = _params(args)
+    drive = drives.Standing() if isinstance(args, Params) else _check(args).drive
     mags, q, _ = _split(p, y)
-    r = p.girder.shapes.T @ q
+    r = p.girder.shapes_at(t, drive).T @ q
     gap = p.magnet.z0 + r - mags[:, 0]
     block = p.block()
     return {
@@ -320,8 +426,9 @@ def initial_state(params: Params, drive=None, excitation=None) -> jax.Array:
     """The rest state (:func:`equilibrium`) for ``drives.Args(params, drive, excitation)``
     (``drive`` a ``drives.Standing``; the shaker starts from rest); the states in their SI units
     (x [m], v [m/s], ψ [Wb], ...). Source: the model contract (docs/contract.md)."""
-    _check(drives.Args(params, drives.Standing() if drive is None else drive, excitation))
-    return equilibrium(params)
+    drive = drives.Standing() if drive is None else drive
+    _check(drives.Args(params, drive, excitation))
+    return equilibrium(params, drive)
 
 
 def run(params: Params, drive=None, excitation=None, *, t1=None, n_save: int, **kwargs):
