@@ -415,13 +415,13 @@ def run(args) -> dict:
     bounds_by_mass = [boundary(g0, m, f_ax, sig0[:, j]) for j, m in enumerate(m_ax)]
     f_star = bounds_by_mass[0]  # the lightest mass of the box
     s["critical_girder_hz_preset"] = f_star
-    f_fine = f_ax
     s["boundary_hz_by_mass"] = [b if b is not None else float("nan") for b in bounds_by_mass]
     if f_star is not None:
         ds_df, ds_dm = (float(v) for v in sigma_grad(g0, f_star, m_light))
         dfdm_ad = -ds_dm / ds_df
         h = 1e-3 * m_light
-        fp, fm_ = boundary(g0, m_light + h, f_fine), boundary(g0, m_light - h, f_fine)
+        near = np.array([f_star / 1.05, f_star * 1.05])  # the root moves by ~h·slope only
+        fp, fm_ = boundary(g0, m_light + h, near), boundary(g0, m_light - h, near)
         dfdm_fd = (fp - fm_) / (2 * h)
         s["boundary_slope_hz_per_kg"] = {"autodiff": dfdm_ad, "finite_difference": dfdm_fd}
         s["energy_ratio_outside"] = energy_ratio(base, f_star * 1.1, m_light)

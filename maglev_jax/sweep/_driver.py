@@ -264,7 +264,7 @@ def _sweep_locked(
 
     computed_cases = n_cases - loaded_cases
     run_attrs = {
-        **_identity_attrs(ident, axes),
+        **_identity_attrs(ident),
         "batch_size": batch,
         "n_devices": jax.device_count(),
         "n_local_devices": mesh.size,

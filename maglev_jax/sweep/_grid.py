@@ -158,10 +158,10 @@ def _dataset(axes, outputs, results, units, attrs):
     return xr.Dataset(data_vars=data_vars, coords=coords, attrs=attrs)
 
 
-def _identity_attrs(ident: dict, axes: dict[str, np.ndarray]) -> dict[str, Any]:
+def _identity_attrs(ident: dict) -> dict[str, Any]:
     return {
-        "axis_names": list(axes),
-        "axis_sizes": [int(v.size) for v in axes.values()],
+        "axis_names": list(ident["axes"]["names"]),
+        "axis_sizes": [int(n) for n in ident["axes"]["sizes"]],
         "n_cases": ident["n_cases"],
         "chunk_size": ident["chunk_size"],
         "n_chunks": ident["n_chunks"],

@@ -94,7 +94,7 @@ def open_store(store: str | os.PathLike, *, verify: bool = False):
         )
     ds = _lazy_dataset(path, meta, axes)
     ds.attrs = {
-        **_identity_attrs(meta, axes),
+        **_identity_attrs(meta),
         "store": os.fspath(path),
         "store_format": STORE_FORMAT,
         "chunks_loaded": n_chunks,

@@ -24,6 +24,7 @@ import warnings
 from pathlib import Path
 from typing import Any
 
+import jax
 import numpy as np
 
 from ._args import _short
@@ -108,10 +109,7 @@ def _root_attrs(meta: dict) -> dict[str, Any]:
     """What ``xarray.open_zarr`` shows as the dataset's attrs."""
     from ._grid import _identity_attrs
 
-    axes = {
-        n: np.empty(s) for n, s in zip(meta["axes"]["names"], meta["axes"]["sizes"], strict=True)
-    }
-    return {**_identity_attrs(meta, axes), "store_format": STORE_FORMAT, **meta.get("attrs", {})}
+    return {**_identity_attrs(meta), "store_format": STORE_FORMAT, **meta.get("attrs", {})}
 
 
 def _fill(dtype: np.dtype):
@@ -332,6 +330,6 @@ def _store_dir_ready(path: Path) -> None:
     """Raise unless ``path`` holds a store's arrays (for processes other than the writer)."""
     if not (path / _ZARR_JSON).exists():
         raise RuntimeError(
-            f"store {os.fspath(path)!r} is not visible from process; a multi-process sweep needs "
-            "a file system every process sees"
+            f"store {os.fspath(path)!r} is not visible from process {jax.process_index()}; a "
+            "multi-process sweep needs a file system every process sees"
         )
