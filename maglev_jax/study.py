@@ -335,6 +335,9 @@ def main(
     import jax
 
     jax.config.update("jax_enable_x64", True)  # before run creates any array
+    from . import enable_compilation_cache
+
+    enable_compilation_cache()  # docs/performance.md; MAGLEV_JAX_CACHE=off turns it off
     if not isinstance(study, Study):
         raise TypeError(f"study must be a maglev_jax.study.Study; got {type(study).__name__}")
     args = _parser(study, doc, add_arguments).parse_args(argv)

@@ -167,6 +167,10 @@ def run_study(entry: Entry, out_root: Path, smoke: bool, echo: bool) -> Outcome:
     res = Outcome(entry, mode, log=log)
     t0 = time.perf_counter()
     env = dict(os.environ, PYTHONUNBUFFERED="1")
+    # XLA's large buffers on transparent huge pages (docs/performance.md); numpy's already are
+    tunables = [t for t in env.get("GLIBC_TUNABLES", "").split(":") if t]
+    if not any(t.startswith("glibc.malloc.hugetlb=") for t in tunables):
+        env["GLIBC_TUNABLES"] = ":".join([*tunables, "glibc.malloc.hugetlb=1"])
     try:
         with open(log, "w") as fh:
             fh.write("$ " + " ".join(cmd) + "\n")

@@ -403,3 +403,61 @@ def test_empty_systems_and_inputs_are_named_errors():
         lti.lsim(sys, np.zeros((0, 1)), 0.1)
     with pytest.raises(ValueError, match="non-empty 1-D"):
         lti.freqresp(sys, np.array([]))
+
+
+@pytest.mark.parametrize(
+    "n, m, p, n_steps, block, method",
+    [
+        (4, 2, 3, 400, 7, "foh"),  # padded: 400 = 57·7 + 1
+        (4, 2, 3, 399, 57, "zoh"),  # a divisor: no padding
+        (3, 1, 1, 50, 64, "foh"),  # one block longer than the record
+        (12, 2, 2, 300, 16, "foh"),  # n > 8: the state part as a product
+    ],
+)
+def test_lsim_blocks_match_scipy_and_the_sample_by_sample_recurrence(n, m, p, n_steps, block, method):
+    sys = random_stable(20 + n, n=n, m=m, p=p)
+    dt = 0.03
+    t = np.arange(n_steps) * dt
+    rng = np.random.default_rng(n_steps)
+    u = np.cumsum(rng.normal(size=(n_steps, m)), axis=0) * 0.1
+    x0 = rng.normal(size=n)
+    mats = tuple(np.asarray(M) for M in (sys.A, sys.B, sys.C, sys.D))
+    _, y_ref, _ = scipy.signal.lsim(mats, u, t, X0=x0, interp=(method == "foh"))
+    y = np.asarray(lti.lsim(sys, u, dt, x0, method=method, block=block))
+    y1 = np.asarray(lti.lsim(sys, u, dt, x0, method=method, block=1))
+    np.testing.assert_allclose(y, y_ref.reshape(n_steps, p), rtol=1e-8, atol=1e-10)
+    scale = np.max(np.abs(y1))
+    assert np.max(np.abs(y - y1)) < 1e-12 * scale
+
+
+def test_lsim_blocks_gradient_and_vmap_over_designs_match_the_recurrence():
+    sys0 = random_stable(3, n=4, m=1, p=1)
+    u = jnp.asarray(np.sin(0.7 * np.arange(500) * 0.05))[:, None]
+
+    def energy(a_scale, block):
+        sys = eqx.tree_at(lambda s: s.A, sys0, sys0.A * a_scale)
+        return jnp.sum(lti.lsim(sys, u, 0.05, block=block) ** 2)
+
+    g_blocked = jax.grad(energy)(1.1, 25)
+    g_steps = jax.grad(energy)(1.1, 1)
+    np.testing.assert_allclose(g_blocked, g_steps, rtol=1e-11)
+    h = 1e-6
+    fd = (energy(1.1 + h, 25) - energy(1.1 - h, 25)) / (2 * h)
+    np.testing.assert_allclose(g_blocked, fd, rtol=1e-6)
+    scales = jnp.linspace(0.8, 1.3, 5)
+    systems = jax.vmap(lambda a: eqx.tree_at(lambda s: s.A, sys0, sys0.A * a))(scales)
+    y = jax.vmap(lambda s: lti.lsim(s, u, 0.05, block=25))(systems)
+    for i, a in enumerate(np.asarray(scales)):
+        one = eqx.tree_at(lambda s: s.A, sys0, sys0.A * a)
+        np.testing.assert_allclose(y[i], lti.lsim(one, u, 0.05, block=1), rtol=1e-11, atol=1e-13)
+
+
+def test_lsim_block_choice_and_errors():
+    assert lti.lsim_block(4, 2, 1, 20_001) == 59  # 20 001 = 3·59·113: a divisor, no padding
+    assert lti.lsim_block(4, 2, 1, 20_011) == 60  # a prime: the target, padded
+    assert lti.lsim_block(4, 2, 1, 100) == 1  # shorter than two blocks: sample by sample
+    assert 16 <= lti.lsim_block(40, 1, 1, 10**6) <= 128
+    sys = random_stable(1, n=2, m=1, p=1)
+    for bad in (0, -3, 2.5, True):
+        with pytest.raises(ValueError, match="block must be an integer"):
+            lti.lsim(sys, np.zeros((10, 1)), 0.1, block=bad)

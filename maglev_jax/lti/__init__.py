@@ -7,7 +7,7 @@ discretisation and simulation, interconnection, and linearisation of the models'
 
 Conventions (python-control's): frequency in rad/s; a frequency response is a complex array shaped
 ``(n_out, n_in, n_omega)``; time responses use exact zero- or first-order-hold discretisation via
-the matrix exponential, stepped with ``lax.scan``; :func:`feedback`, :func:`series`,
+the matrix exponential, stepped in lifted blocks of samples (:func:`lsim`); :func:`feedback`, :func:`series`,
 :func:`parallel` and :func:`connect` (python-control's ``interconnect``, on named signals) build
 closed loops from blocks.
 
@@ -35,7 +35,7 @@ from ._connect import connect, feedback, parallel, series
 from ._freqresp import MODAL_COND_LIMIT, freqresp, freqresp_with_rate
 from ._statespace import StateSpace
 from ._time import DiscreteStateSpace as DiscreteStateSpace  # public type, not in __all__ as before
-from ._time import discretize, lsim, step_info
+from ._time import discretize, lsim, lsim_block, step_info
 
 __all__ = [
     "StateSpace",
@@ -43,6 +43,7 @@ __all__ = [
     "freqresp_with_rate",
     "discretize",
     "lsim",
+    "lsim_block",
     "step_info",
     "poles",
     "is_stable",

@@ -1,5 +1,5 @@
 r"""Time domain: exact zero/first-order-hold discretisation (:func:`discretize`,
-:class:`DiscreteStateSpace`), simulation with ``lax.scan`` (:func:`lsim`) and step-response
+:class:`DiscreteStateSpace`), simulation of the lifted (blocked) recurrence (:func:`lsim`) and step-response
 characteristics (:func:`step_info`)."""
 
 from __future__ import annotations
@@ -82,17 +82,43 @@ def discretize(sys: StateSpace, dt, method: Literal["zoh", "foh"] = "zoh") -> Di
     return DiscreteStateSpace(Ad, Bd, Cd, Dd, G2, dt, method, sys.inputs, sys.outputs)
 
 
-def lsim(sys: StateSpace, u, dt, x0=None, *, method: Literal["zoh", "foh"] = "foh") -> jax.Array:
-    r"""Simulate the response to inputs sampled every ``dt`` with ``lax.scan``.
+def lsim(
+    sys: StateSpace,
+    u,
+    dt,
+    x0=None,
+    *,
+    method: Literal["zoh", "foh"] = "foh",
+    block: int | None = None,
+) -> jax.Array:
+    r"""Simulate the response to inputs sampled every ``dt``, exactly, in blocks of samples.
 
     Exact for inputs that are piecewise linear (``"foh"``, default; the same as
     ``scipy.signal.lsim``) or piecewise constant (``"zoh"``) between samples.
+
+    The recurrence ``ξ[k+1] = A_d ξ[k] + B_d u[k]``, ``y[k] = C_d ξ[k] + D_d u[k]`` is not stepped
+    one sample at a time but ``L`` samples at a time (the lifted system): with the block's first
+    state ξ₀ and inputs ``U = (u[0] … u[L−1])``,
+
+    .. math:: Y = \mathcal{O}\,ξ_0 + \mathcal{T}\,U,\qquad
+        ξ_L = A_d^L ξ_0 + \mathcal{R}\,U,
+
+    with :math:`\mathcal{O}` the rows :math:`C_d A_d^j`, :math:`\mathcal{T}` the lower block
+    Toeplitz matrix of the Markov parameters :math:`D_d, C_d B_d, C_d A_d B_d, …` and
+    :math:`\mathcal{R} = (A_d^{L-1}B_d … B_d)`. All blocks' ``𝒯 U`` and ``ℛ U`` are then two dense
+    matrix products, and only the ``n_steps/L`` block-start states remain sequential. The result
+    is the recurrence's, reordered (agreement to rounding, about 1e-14 relative in float64,
+    ``tests/test_lti.py``); ``docs/performance.md`` gives the measured speed. A non-finite input
+    sample makes its whole block non-finite (``0·inf``), not only the samples after it.
 
     Arguments:
         sys: unbatched system (``vmap`` this function for batches).
         u: inputs ``(n_steps, n_in)``, or ``(n_steps,)`` for a single-input system.
         dt: sample spacing [s].
         x0: initial state ``(n_states,)`` (default zeros).
+        method: ``"foh"`` or ``"zoh"`` (:func:`discretize`).
+        block: samples per block ``L`` (no physical units): ``None`` chooses from the system's
+            size and the record length (:func:`lsim_block`); ``1`` steps sample by sample.
 
     Returns:
         outputs ``(n_steps, n_out)`` at the sample times ``k·dt``.
@@ -110,20 +136,99 @@ def lsim(sys: StateSpace, u, dt, x0=None, *, method: Literal["zoh", "foh"] = "fo
     x0 = jnp.zeros(sys.n_states) if x0 is None else jnp.asarray(x0)
     if x0.shape != (sys.n_states,):
         raise ValueError(f"x0 must be shaped ({sys.n_states},); got {x0.shape}")
-    return _lsim_impl(sys, u, dt, x0, method)
+    if block is None:
+        block = lsim_block(sys.n_states, sys.n_inputs, sys.n_outputs, u.shape[0])
+    elif isinstance(block, bool) or not isinstance(block, (int, np.integer)) or block < 1:
+        raise ValueError(f"block must be an integer >= 1 (samples per block); got {block!r}")
+    return _lsim_impl(sys, u, dt, x0, method, int(block))
 
 
-@functools.partial(jax.jit, static_argnames="method")
-def _lsim_impl(sys, u, dt, x0, method):
+def lsim_block(n_states: int, n_inputs: int, n_outputs: int, n_steps: int) -> int:
+    r"""The block length :func:`lsim` uses by default (no physical units).
+
+    The lifted products cost about ``2·L·n_in·n_out`` FLOP per sample against the recurrence's
+    ``2·(n² + n·n_in + n·n_out + n_in·n_out)``, but run as large dense products near the
+    machine's peak, while the recurrence runs as tiny products one sample after the other. The
+    target is ``L ≈ 4 ×`` the recurrence's cost over ``n_in·n_out``, kept within 16–128; a
+    divisor of ``n_steps`` within ±40 % of it is preferred (the inputs then reshape into blocks
+    without a padded copy). Records shorter than two blocks are stepped sample by sample.
+    Source: the block-length trade-off measured in ``studies/bench_lti.py``
+    (``docs/performance.md``), 2026.
+
+    Arguments:
+        n_states, n_inputs, n_outputs: the system's sizes.
+        n_steps: the record length (samples).
+    """
+    n, m, p = n_states, n_inputs, n_outputs
+    rec = n * n + n * m + n * p + m * p
+    target = int(min(128, max(16, round(4 * rec / max(m * p, 1)))))
+    if n_steps < 2 * target:
+        return 1
+    lo, hi = max(8, int(0.6 * target)), int(1.4 * target)
+    divisors = [d for d in range(lo, hi + 1) if n_steps % d == 0]
+    if divisors:
+        return min(divisors, key=lambda d: abs(d - target))
+    return target
+
+
+@functools.partial(jax.jit, static_argnames=("method", "block"))
+def _lsim_impl(sys, u, dt, x0, method, block):
     dsys = discretize(sys, dt, method)
     u = u.astype(dsys.Ad.dtype)
     xi0 = dsys.x_to_xi(x0.astype(dsys.Ad.dtype), u[0])
+    if block == 1:
 
-    def step(xi, uk):
-        return dsys.Ad @ xi + dsys.Bd @ uk, dsys.Cd @ xi + dsys.Dd @ uk
+        def step(xi, uk):
+            return dsys.Ad @ xi + dsys.Bd @ uk, dsys.Cd @ xi + dsys.Dd @ uk
 
-    _, y = jax.lax.scan(step, xi0, u)
-    return y
+        _, y = jax.lax.scan(step, xi0, u)
+        return y
+    return _lsim_blocked(dsys, u, xi0, block)
+
+
+def _lifted(dsys, L):
+    """The lifted matrices of :func:`lsim`'s docstring: O (L·p, n), T (L·p, L·m), R (n, L·m)
+    and A_d^L."""
+    Ad, Bd, Cd, Dd = dsys.Ad, dsys.Bd, dsys.Cd, dsys.Dd
+    n, m = Bd.shape
+    p = Cd.shape[0]
+
+    def power(P, _):
+        return Ad @ P, P
+
+    AL, P = jax.lax.scan(power, jnp.eye(n, dtype=Ad.dtype), None, length=L)  # P[j] = Ad^j
+    CP = jnp.einsum("pn,jnk->jpk", Cd, P)  # C Ad^j
+    O = CP.reshape(L * p, n)
+    markov = jnp.concatenate([Dd[None], jnp.einsum("jpk,km->jpm", CP[: L - 1], Bd)], axis=0)
+    lag = jnp.arange(L)[:, None] - jnp.arange(L)[None, :]
+    T = jnp.where((lag >= 0)[:, :, None, None], markov[jnp.clip(lag, 0)], 0.0)  # [j, i, p, m]
+    T = T.transpose(0, 2, 1, 3).reshape(L * p, L * m)
+    R = jnp.einsum("jnk,km->njm", P[::-1], Bd).reshape(n, L * m)  # (Ad^{L-1}B … B)
+    return O, T, R, AL
+
+
+def _lsim_blocked(dsys, u, xi0, L):
+    n_steps, m = u.shape
+    n, p = dsys.Ad.shape[0], dsys.Cd.shape[0]
+    n_blocks = -(-n_steps // L)
+    if n_blocks * L != n_steps:  # zero inputs past the end only affect outputs that are dropped
+        u = jnp.pad(u, ((0, n_blocks * L - n_steps), (0, 0)))
+    U = u.reshape(n_blocks, L * m)
+    O, T, R, AL = _lifted(dsys, L)
+    # one product reads the inputs once for both the outputs' input part and the block-end states
+    W = U @ jnp.concatenate([T.T, R.T], axis=1)
+    Y, Z = W[:, : L * p], W[:, L * p :]
+
+    def block_start(xi, z):
+        return AL @ xi + z, xi
+
+    _, X = jax.lax.scan(block_start, xi0, Z, unroll=8)
+    if n <= 8:  # a few multiply-adds fused into the pass that writes Y, not a K = n product
+        for k in range(n):
+            Y = Y + X[:, k : k + 1] * O[:, k][None, :]
+    else:
+        Y = Y + X @ O.T
+    return Y.reshape(n_blocks * L, p)[:n_steps]
 
 
 def _first_true(mask, t):
