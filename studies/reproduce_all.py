@@ -9,9 +9,12 @@ in the report, mode and extra arguments) is one, and its report rows come from i
 
 Each study runs in its own Python process (``studies/<name>.py --out results/<name>``), in its
 default mode, or in ``--smoke`` mode where the default run is too long for a laptop (said so in
-the report). Its output is shown live, indented under a ``[k/n] name`` line with the elapsed
-time. A study that fails (non-zero exit, time-out, or a summary the report cannot read) is
-reported in the report and in the exit code (1), and the others still run.
+the report). ``--jobs`` studies run at once (default 2: most of a study's time is a sequential
+ODE solve that keeps one core busy), the longest of the last run first; the benchmarks run
+afterwards, one at a time with nothing beside them, so that their timings are their own. Its
+output is shown live, indented under a ``[k/n] name`` line with the elapsed time. A study
+that fails (non-zero exit, time-out, or a summary the report cannot read) is reported in the
+report and in the exit code (1), and the others still run.
 
 The agreement column is computed, not written by hand: each row names its tolerance (a
 relative band, an absolute range, or a qualitative statement the study's numbers either satisfy
@@ -33,7 +36,8 @@ Each row declares its kind, and only one kind is counted:
 
 Usage::
 
-    python studies/reproduce_all.py                 # everything (about 10 min on 2 cores)
+    python studies/reproduce_all.py                 # everything, 2 studies at a time
+    python studies/reproduce_all.py --jobs 1        # one study at a time
     python studies/reproduce_all.py --only nagai_active_suspension ems_switch_resonance
     python studies/reproduce_all.py --smoke         # every study in smoke mode (for tests)
     python studies/reproduce_all.py --report-only   # rebuild the report from existing results
@@ -147,15 +151,15 @@ class Outcome:
         return self.entry.study
 
 
-def _stream(proc, log_file, echo: bool):
+def _stream(proc, log_file, echo: bool, prefix: str = ""):
     for line in proc.stdout:
         log_file.write(line)
         log_file.flush()
         if echo:
-            print("    │ " + line.rstrip("\n"), flush=True)
+            print("    │ " + prefix + line.rstrip("\n"), flush=True)
 
 
-def run_study(entry: Entry, out_root: Path, smoke: bool, echo: bool) -> Outcome:
+def run_study(entry: Entry, out_root: Path, smoke: bool, echo: bool, prefix: str = "") -> Outcome:
     st = entry.study
     mode = "smoke" if smoke or st.smoke_by_default else "default"
     out = out_root / st.name
@@ -177,7 +181,7 @@ def run_study(entry: Entry, out_root: Path, smoke: bool, echo: bool) -> Outcome:
             proc = subprocess.Popen(
                 cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env
             )
-            reader = threading.Thread(target=_stream, args=(proc, fh, echo), daemon=True)
+            reader = threading.Thread(target=_stream, args=(proc, fh, echo, prefix), daemon=True)
             reader.start()
             try:
                 rc = proc.wait(timeout=st.timeout_s)
@@ -266,7 +270,9 @@ def _calibrated(outcomes: list[Outcome]) -> list[tuple[Outcome, Row]]:
     return [(o, r) for o in outcomes for r in o.rows if r.kind == CALIBRATED]
 
 
-def write_report(outcomes: list[Outcome], out_root: Path, wall_s: float) -> tuple[Path, Path]:
+def write_report(
+    outcomes: list[Outcome], out_root: Path, wall_s: float, jobs: int = 1
+) -> tuple[Path, Path]:
     lead = headline(outcomes)
     head = [
         "# maglev_jax — reproductions of the source papers",
@@ -274,7 +280,9 @@ def write_report(outcomes: list[Outcome], out_root: Path, wall_s: float) -> tupl
         f"**{lead}**",
         "",
         f"{len(outcomes)} studies in {wall_s:.0f} s ({time.strftime('%Y-%m-%d %H:%M')}, "
-        f"{os.cpu_count()} CPU cores). Regenerate with `python studies/reproduce_all.py`.",
+        f"{os.cpu_count()} CPU cores, {jobs} studies at a time, the benchmarks alone: a study's "
+        "time below is its own wall time, shared cores included). Regenerate with "
+        "`python studies/reproduce_all.py`.",
         "",
         "Each row declares its kind:",
         "",
@@ -401,6 +409,53 @@ def _html(outcomes, out_root: Path, lead: str, when: str = "") -> str:
     return "\n".join(parts)
 
 
+def run_all(todo: list[Entry], out_root: Path, smoke: bool, echo: bool, jobs: int, t0: float):
+    """Run the studies, ``jobs`` at a time, then the benchmarks one at a time with nothing
+    beside them (their timings must not share the cores); the outcomes in ``todo``'s order."""
+    n = len(todo)
+    index = {e.name: k for k, e in enumerate(todo, 1)}
+    done: dict[str, Outcome] = {}
+    lock = threading.Lock()
+
+    def one(entry: Entry, alone: bool) -> None:
+        k = index[entry.name]
+        mode = "smoke" if smoke or entry.study.smoke_by_default else "default"
+        with lock:
+            print(f"[{k}/{n}] {entry.name} ({mode}) …", flush=True)
+        prefix = "" if alone else f"{entry.name}: "
+        res = run_study(entry, out_root, smoke, echo=echo, prefix=prefix)
+        status = "ok" if res.ok else "FAILED: " + res.error.splitlines()[0] if res.error else "?"
+        with lock:
+            done[entry.name] = res
+            print(f"[{k}/{n}] {entry.name}: {status} in {res.seconds:.0f} s "
+                  f"(total {time.perf_counter() - t0:.0f} s)", flush=True)  # fmt: skip
+
+    studies = [e for e in todo if e.study.kind != "benchmark"]
+    benchmarks = [e for e in todo if e.study.kind == "benchmark"]
+    if jobs == 1:
+        for e in studies:
+            one(e, True)
+    else:
+        from concurrent.futures import ThreadPoolExecutor
+
+        # the longest first, so that the last ones running are short (the last run's times)
+        studies_by_cost = sorted(studies, key=lambda e: -_last_seconds(out_root / e.name))
+        with ThreadPoolExecutor(max_workers=jobs) as pool:
+            for f in [pool.submit(one, e, False) for e in studies_by_cost]:
+                f.result()
+    for e in benchmarks:
+        one(e, True)
+    return [done[e.name] for e in todo]
+
+
+def _last_seconds(out: Path) -> float:
+    """The study's total time in its last summary in ``out`` [s] (0 when there is none)."""
+    try:
+        return float(json.loads((out / "summary.json").read_text()).get("total_time_s", 0.0))
+    except (OSError, ValueError, TypeError, AttributeError):
+        return 0.0
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument(
@@ -417,7 +472,15 @@ def main(argv=None):
         help="do not run; rebuild the report from the summaries in --out",
     )
     ap.add_argument("--quiet", action="store_true", help="do not echo the studies' output")
+    ap.add_argument(
+        "--jobs",
+        type=int,
+        default=min(2, os.cpu_count() or 1),
+        help="studies run at once (default: 2, or 1 on one core); benchmarks always run alone",
+    )
     args = ap.parse_args(argv)
+    if args.jobs < 1:
+        ap.error(f"--jobs must be >= 1; got {args.jobs}")
     studies = discover()
     names = {s.name for s in studies}
     if args.only:
@@ -428,25 +491,17 @@ def main(argv=None):
     out_root = args.out.resolve()
     out_root.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    outcomes = []
-    for k, entry in enumerate(todo, 1):
-        mode = "smoke" if args.smoke or entry.study.smoke_by_default else "default"
-        if args.report_only:
+    if args.report_only:
+        outcomes = []
+        for entry in todo:
+            mode = "smoke" if args.smoke or entry.study.smoke_by_default else "default"
             res = Outcome(entry, mode, ok=True)
             collect(res, out_root / entry.name)
             outcomes.append(res)
-            continue
-        print(f"[{k}/{len(todo)}] {entry.name} ({mode}) …", flush=True)
-        res = run_study(entry, out_root, args.smoke, echo=not args.quiet)
-        status = "ok" if res.ok else "FAILED: " + res.error.splitlines()[0] if res.error else "?"
-        print(
-            f"[{k}/{len(todo)}] {entry.name}: {status} in {res.seconds:.0f} s "
-            f"(total {time.perf_counter() - t0:.0f} s)",
-            flush=True,
-        )
-        outcomes.append(res)
+    else:
+        outcomes = run_all(todo, out_root, args.smoke, not args.quiet, args.jobs, t0)
     wall = time.perf_counter() - t0
-    md, html_path = write_report(outcomes, out_root, wall)
+    md, html_path = write_report(outcomes, out_root, wall, 1 if args.report_only else args.jobs)
     n_fail = sum(not o.ok for o in outcomes)
     t = tally([r for o in outcomes for r in o.rows])
     print(f"\n{len(outcomes)} studies in {wall:.0f} s. {headline(outcomes)}")

@@ -204,3 +204,37 @@ def test_a_real_study_and_a_failing_one(tmp_path, monkeypatch):
     r = mod.main(["--smoke", "--report-only", "--out", str(tmp_path)])
     assert r["failed"] == 1 and "summary unreadable" in r["outcomes"][0].error
     assert json.loads((tmp_path / "ga_urban_maglev_ride" / "summary.json").read_text())
+
+
+def test_studies_run_two_at_a_time_and_benchmarks_alone_afterwards(mod, tmp_path, monkeypatch):
+    import threading
+    import time as _time
+
+    entries = [
+        mod.Entry(study.Study("bench_a", "tools", kind="benchmark"), STUDIES / "x.py", list),
+        _entry(mod, "s1", []),
+        _entry(mod, "s2", []),
+        _entry(mod, "s3", []),
+        mod.Entry(study.Study("bench_b", "tools", kind="benchmark"), STUDIES / "y.py", list),
+    ]
+    spans, running, lock = {}, [0], threading.Lock()
+
+    def fake(entry, out_root, smoke, echo, prefix=""):
+        with lock:
+            running[0] += 1
+            spans[entry.name] = [_time.perf_counter(), None, running[0]]
+        _time.sleep(0.2)
+        with lock:
+            running[0] -= 1
+            spans[entry.name][1] = _time.perf_counter()
+        return mod.Outcome(entry, "smoke", ok=True, seconds=0.2)
+
+    monkeypatch.setattr(mod, "run_study", fake)
+    out = mod.run_all(entries, tmp_path, True, False, 2, _time.perf_counter())
+    assert [o.entry.name for o in out] == [e.name for e in entries]  # the report's order
+    assert max(spans[n][2] for n in ("s1", "s2", "s3")) == 2  # two studies at once
+    last_study_end = max(spans[n][1] for n in ("s1", "s2", "s3"))
+    for b in ("bench_a", "bench_b"):
+        assert spans[b][0] >= last_study_end and spans[b][2] == 1  # after them, alone
+    with pytest.raises(SystemExit):
+        mod.main(["--jobs", "0", "--out", str(tmp_path)])
