@@ -96,7 +96,7 @@ def nonlinear_case(setup, params):
             max_steps=200_000,
             throw=False,
         )
-        return traj.outputs["carbody_acc"], traj.outputs["gap"], traj.ok
+        return traj.outputs["carbody_acc"], traj.outputs["gap"], traj.ok, traj.stats["num_steps"]
 
     return trajectory
 
@@ -140,7 +140,15 @@ def scipy_problem(setup, params, speed, seed, nonlinear):
     return rhs, np.array([r0, r0, rd0, rd0]), outputs
 
 
-def scipy_solve(setup, params, speed, seed, nonlinear, rtol, method="RK45"):
+def rk45_steps(nfev):
+    """The steps (accepted and rejected) of a ``solve_ivp`` RK45 run from its ``nfev``: six
+    evaluations per step (the 5 stages after the first, FSAL, and the new end point) after two
+    for the start (f(t0, y0) and the initial step-size estimate) — scipy's ``RungeKutta``."""
+    return (int(nfev) - 2) / 6
+
+
+def scipy_solve(setup, params, speed, seed, nonlinear, rtol, method="RK45", nfev=None):
+    """The baseline's car-body acceleration and gap; ``nfev`` (a list) collects its RHS count."""
     from scipy.integrate import solve_ivp
 
     rhs, y0, outputs = scipy_problem(setup, params, speed, seed, nonlinear)
@@ -149,6 +157,8 @@ def scipy_solve(setup, params, speed, seed, nonlinear, rtol, method="RK45"):
     )
     if not sol.success:
         raise RuntimeError(f"solve_ivp failed: {sol.message}")
+    if nfev is not None:
+        nfev.append(sol.nfev)
     return outputs(sol.y)
 
 
@@ -165,6 +175,7 @@ def bench(kind, setup, params, speeds, seeds, args):
         s = summary_of(out[0], out[1], setup.i0)
         if nonlinear:
             s["solver_ok"] = out[2].astype(float)
+            s["solver_steps"] = out[3].astype(float)
         return s
 
     ds = sweep(
@@ -196,12 +207,27 @@ def bench(kind, setup, params, speeds, seeds, args):
 
     idx = np.unique(np.linspace(0, n_cases - 1, args.baseline_cases).astype(int))
     timing_cases = [(float(speeds[i // seeds.size]), int(seeds[i % seeds.size])) for i in idx]
+    nfev = []
     t0 = time.perf_counter()
     for v, seed in timing_cases:
-        scipy_solve(setup, params, v, seed, nonlinear, rtol_base)
-    t_base = (time.perf_counter() - t0) / len(timing_cases) * n_cases
+        scipy_solve(setup, params, v, seed, nonlinear, rtol_base, nfev=nfev)
+    t_base_sub = time.perf_counter() - t0
+    t_base = t_base_sub / len(timing_cases) * n_cases
     t_ours = n_cases / ds.attrs["cases_per_s"]
+    per_step = {}
+    if nonlinear:  # the cost of one solver step on the same right-hand side (6 RHS calls each)
+        steps_ours = float(ds["solver_steps"].values.sum())
+        steps_base = sum(rk45_steps(n) for n in nfev)
+        per_step = {
+            "solver_steps": steps_ours,
+            "per_step_us": t_ours / steps_ours * 1e6,
+            "solve_ivp_steps_timed": steps_base,
+            "per_step_us_solve_ivp": t_base_sub / steps_base * 1e6,
+            "per_step_speedup": (t_base_sub / steps_base) / (t_ours / steps_ours),
+            "steps_per_case_ratio": (steps_ours / n_cases) / (steps_base / len(timing_cases)),
+        }
     return {
+        **per_step,
         "cases": int(n_cases),
         "ours_s": t_ours,
         "compile_s": float(ds.attrs["compile_time_s"]),
@@ -256,6 +282,12 @@ def run(args) -> dict:
         "trajectories_per_s_linear": lin["trajectories_per_s"],
         "trajectories_per_s_nonlinear": nl["trajectories_per_s"],
         "compile_s": {"linear": lin["compile_s"], "nonlinear": nl["compile_s"]},
+        "per_step_us_nonlinear": nl["per_step_us"],
+        "per_step_us_solve_ivp_nonlinear": nl["per_step_us_solve_ivp"],
+        "per_step_speedup_nonlinear": nl["per_step_speedup"],
+        "per_step_note": "wall time per solver step (accepted + rejected; Tsit5 and RK45 both "
+        "evaluate the right-hand side 6 times a step): ours over the whole batch, solve_ivp over "
+        "its timed cases (steps from nfev)",
         "accuracy_measure": "max |car-body acc - reference| / max |reference acc| over the record; "
         "reference: solve_ivp DOP853 rtol 1e-11 on the continuous profile",
         "accuracy": {
@@ -289,6 +321,11 @@ def run(args) -> dict:
             f"{r['baseline_cases_timed']} cases (error {r['accuracy_baseline']:.1e}) "
             f"-> {r['speedup']:.0f}x"
         )
+    print(
+        f"  per solver step (nonlinear): ours {nl['per_step_us']:.2f} µs, solve_ivp "
+        f"{nl['per_step_us_solve_ivp']:.1f} µs ({nl['per_step_speedup']:.0f}x); steps per case "
+        f"ours/solve_ivp {nl['steps_per_case_ratio']:.2f}"
+    )
     return summary
 
 

@@ -223,6 +223,11 @@ def run(args) -> dict:
     )
     t_base_sub = time.perf_counter() - t0  # fmt: skip
     baseline_pass_s = t_base_sub * t_pass / args.t_sub
+    # the cost of one solver step on the same right-hand side: Tsit5 and RK45 both evaluate it
+    # 6 times a step (accepted or rejected); RK45's steps from nfev (bench_sweep.rk45_steps)
+    base_steps = (int(sol.nfev) - 2) / 6
+    per_step_us = pass_s / n_steps * 1e6
+    per_step_us_base = t_base_sub / base_steps * 1e6
     s = {
         "pass_s": pass_s,
         "compile_s": compile_s,
@@ -238,7 +243,12 @@ def run(args) -> dict:
         "matched, timed on the first t_sub seconds and scaled to the pass by duration",
         "baseline_rtol": rtol_base,
         "baseline_s_sub": t_base_sub,
-        "baseline_steps_sub": int(sol.nfev),
+        "baseline_nfev_sub": int(sol.nfev),
+        "baseline_steps_sub": base_steps,
+        "per_step_us": per_step_us,
+        "per_step_us_solve_ivp": per_step_us_base,
+        "per_step_speedup_vs_solve_ivp": per_step_us_base / per_step_us,
+        "steps_per_second_simulated_ratio": (n_steps / t_pass) / (base_steps / args.t_sub),
         "t_sub_s": args.t_sub,
         "baseline_pass_s_scaled": baseline_pass_s,
         "accuracy_measure": "max over girder heave/pitch of max|y − ref|/max|ref| on "
@@ -270,6 +280,11 @@ def run(args) -> dict:
     print(
         f"  speedup vs solve_ivp: {s['speedup_vs_solve_ivp']:.0f}x; numpy/JAX vector fields "
         f"agree to {rhs_diff:.1e}; pass under 5 s: {s['pass_under_5s']}"
+    )
+    print(
+        f"  per solver step: ours {per_step_us:.1f} µs, solve_ivp {per_step_us_base:.0f} µs "
+        f"({s['per_step_speedup_vs_solve_ivp']:.0f}x); steps per simulated second ours/solve_ivp "
+        f"{s['steps_per_second_simulated_ratio']:.2f}"
     )
     print(f"  wrote {args.out / 'summary.json'}")
     return s

@@ -21,6 +21,11 @@ def test_bench_transrapid_smoke(tmp_path):
     assert s["solver_ok"] and s["pass_s"] < 5.0
     assert s["numpy_rhs_max_rel_diff"] < 1e-12  # the baseline integrates the same model
     assert s["accuracy_baseline"] <= s["accuracy_ours"] < 1e-5
+    # per-step costs: RK45's step count from nfev is whole, and the ratio is the two costs'
+    assert s["baseline_steps_sub"] == int(s["baseline_steps_sub"]) > 0
+    assert s["per_step_us"] > 0 and s["per_step_us_solve_ivp"] > 0
+    ratio = s["per_step_us_solve_ivp"] / s["per_step_us"]
+    assert abs(s["per_step_speedup_vs_solve_ivp"] / ratio - 1) < 1e-12
     rows = mod.headline(saved)
     assert [r.kind for r in rows] == [study.OWN_CHECK, study.REPORTED] and rows[0].agrees
 
