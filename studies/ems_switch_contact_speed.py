@@ -1,21 +1,26 @@
 r"""EMS vehicle crossing the curved segmented switch: contact speed, its gradient, and a tuning
 that raises it (EMS switch paper case 2, Figs. 17–20; docs/PAPERS.md §5).
 
-1. Crossings at constant speeds (5–25 km/h) in one batched (``vmap``) call of
-   ``models.ems_switch.run``: the maximum lateral gap change of any bogie against speed, and the
-   speed at which it reaches the 13.5 mm contact limit (linear interpolation between speeds;
-   ``null`` in ``summary.json`` where no speed reaches it, with ``contact_free_up_to_kmh``).
+1. Crossings at constant speeds (5–25 km/h) of ``models.ems_switch.run``, one speed after another
+   through one compiled function (compiled once for both parameter sets: a ``vmap`` over the
+   speeds steps every lane as long as the slowest, the 5 km/h crossing with 3.8× the steps of
+   the 25 km/h one, and measured 1.6× slower on two cores): the maximum lateral gap change of
+   any bogie against speed, and the speed at which it reaches the 13.5 mm contact limit (linear
+   interpolation between speeds; ``null`` in ``summary.json`` where no speed reaches it, with
+   ``contact_free_up_to_kmh``).
    The pole width w_m of eqs. 10–11 (not in the paper) and the air springs' lateral stiffness
    (Table 3 missing) are calibrated against the paper's measured maxima (6.4, 9.8, 18.6 mm at
    5, 15, 25 km/h), ``ems_switch.CALIBRATED_POLE_WIDTH``: those maxima, the contact speed read
    off the same curve and its trend with speed are fits, not predictions.
 2. The gradient of a smooth maximum of the lateral gap (log-sum-exp over bogies and time,
    temperature 0.5 mm) at 20 km/h with respect to the air springs' lateral stiffness and damping
-   and the gap controller's K_z and K_g, by reverse-mode autodiff through the diffrax solve,
-   checked against central finite differences.
+   and the gap controller's K_z and K_g, by forward-mode autodiff through the diffrax solve (one
+   pass with four tangents, ``diffrax.ForwardMode``: half the time and compile of reverse mode
+   for four parameters, docs/performance.md), checked against central finite differences.
 3. ``maglev_jax.tune`` on the air springs' lateral stiffness and damping (bounds 5e3–3e5 N/m,
-   2e2–3e4 N·s/m per spring) minimising that smooth maximum at 20 km/h; then the speeds are
-   crossed again with the tuned springs (one batched call) and the new contact speed is read off.
+   2e2–3e4 N·s/m per spring) minimising that smooth maximum at 20 km/h, its gradients in forward
+   mode (two free fields); then the speeds are crossed again with the tuned springs and the new
+   contact speed is read off.
 
 Writes ``ems_contact_speed.png`` and ``summary.json`` to ``--out`` (default
 ``results/ems_switch_contact_speed/``) and prints the headline table.
@@ -26,6 +31,8 @@ from __future__ import annotations
 import math
 import time
 
+import diffrax
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -50,24 +57,28 @@ def smooth_max_lateral(tr):
     return TAU * jax.nn.logsumexp(a.ravel() / TAU)
 
 
+@eqx.filter_jit
+def crossing_extremes(p, v_kmh, n_save):
+    """One crossing at ``v_kmh`` [km/h]: max |lateral gap change| [m], solver ok, min vertical
+    gap [m], and the switch's largest vertical and lateral deflection at each segment centre [m]
+    (Fig. 18, (3,) each). Compiled once per ``n_save``; ``p`` and the speed are traced."""
+    tr = es.run(p, es.crossing(v_kmh / 3.6), n_save=n_save, throw=False)
+    o = tr.outputs
+    return (jnp.max(jnp.abs(o["lateral_gap_change"])), tr.ok, jnp.min(o["vertical_gap"]),
+            jnp.max(jnp.abs(o["deflection_vertical"]), axis=0),
+            jnp.max(jnp.abs(o["deflection_lateral"]), axis=0))  # fmt: skip
+
+
 def sweep_speeds(p, speeds_kmh, n_save, switch=False):
-    """Max |lateral gap change| [m] per speed, every speed in one vmapped call; with ``switch``
-    also the switch's largest vertical and lateral deflection at each segment centre [m]
-    (Fig. 18), (n_speeds, 3) each."""
-
-    def one(v):
-        tr = es.run(p, es.crossing(v / 3.6), n_save=n_save, throw=False)
-        o = tr.outputs
-        out = (jnp.max(jnp.abs(o["lateral_gap_change"])), tr.ok, jnp.min(o["vertical_gap"]))
-        if switch:
-            out += (jnp.max(jnp.abs(o["deflection_vertical"]), axis=0),
-                    jnp.max(jnp.abs(o["deflection_lateral"]), axis=0))  # fmt: skip
-        return out
-
+    """Max |lateral gap change| [m] per speed, one speed after another through
+    :func:`crossing_extremes` (module docstring: why not a ``vmap``); with ``switch`` also the
+    switch's largest vertical and lateral deflection at each segment centre [m] (Fig. 18),
+    (n_speeds, 3) each."""
     t0 = time.perf_counter()
-    res = jax.block_until_ready(jax.jit(jax.vmap(one))(jnp.asarray(speeds_kmh)))
+    per_speed = [jax.block_until_ready(crossing_extremes(p, jnp.asarray(v), n_save))
+                 for v in np.asarray(speeds_kmh, dtype=float)]  # fmt: skip
     elapsed = time.perf_counter() - t0
-    res = tuple(np.asarray(x) for x in res)
+    res = tuple(np.stack([np.asarray(r[i]) for r in per_speed]) for i in range(5))
     if switch:
         return res[0], res[1], res[2], elapsed, {"vertical": res[3], "lateral": res[4]}
     return res[0], res[1], res[2], elapsed
@@ -95,20 +106,23 @@ def contact_note(v, speeds) -> str:
 def gradients(p, n_save, fd_names=("k_air_y", "c_air_y", "K_z", "K_g")):
     """d(smooth max)/d(k_air_y, c_air_y, K_z, K_g) at 20 km/h, autodiff and central FD."""
 
-    def f(theta):
+    def f(theta, adjoint=None):
+        kw = {} if adjoint is None else {"adjoint": adjoint}
         q = p.replace(
             k_air_y=theta[0],
             c_air_y=theta[1],
             controller=p.controller.replace(K_z=theta[2], K_g=theta[3]),
         )
-        tr = es.run(q, es.crossing(TUNE_SPEED_KMH / 3.6), n_save=n_save, throw=False)
+        tr = es.run(q, es.crossing(TUNE_SPEED_KMH / 3.6), n_save=n_save, throw=False, **kw)
         return smooth_max_lateral(tr)
 
     theta0 = jnp.stack([p.k_air_y, p.c_air_y, p.controller.K_z, p.controller.K_g])
     t0 = time.perf_counter()
-    val, g = jax.block_until_ready(jax.jit(jax.value_and_grad(f))(theta0))
-    t_grad = time.perf_counter() - t0  # compile and one value-and-gradient evaluation
+    # forward mode: one pass with four tangents
+    g = jax.block_until_ready(jax.jit(jax.jacfwd(lambda t: f(t, diffrax.ForwardMode())))(theta0))
+    t_grad = time.perf_counter() - t0  # compile and one gradient evaluation
     fj = jax.jit(f)
+    val = fj(theta0)
     names = ["k_air_y", "c_air_y", "K_z", "K_g"]
     fd = {}
     for i, name in enumerate(names):
@@ -126,10 +140,10 @@ def gradients(p, n_save, fd_names=("k_air_y", "c_air_y", "K_z", "K_g")):
 
 
 def run_tuning(p, n_save, steps, progress):
-    def loss(q):
-        return smooth_max_lateral(
-            es.run(q, es.crossing(TUNE_SPEED_KMH / 3.6), n_save=n_save, throw=False)
-        )
+    def loss(q):  # forward mode: two free fields (module docstring)
+        tr = es.run(q, es.crossing(TUNE_SPEED_KMH / 3.6), n_save=n_save, throw=False,
+                    adjoint=diffrax.ForwardMode())  # fmt: skip
+        return smooth_max_lateral(tr)
 
     t0 = time.perf_counter()
     res = tune.minimize(  # the air springs' lateral stiffness [N/m] and damping [N·s/m]
@@ -138,6 +152,7 @@ def run_tuning(p, n_save, steps, progress):
         free={"k_air_y": K_BOUNDS, "c_air_y": C_BOUNDS},
         steps=steps,
         tol=1e-6,
+        mode="forward",
         progress=progress,
     )
     return res, time.perf_counter() - t0
