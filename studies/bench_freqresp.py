@@ -36,7 +36,6 @@ STUDY = study.Study(
     paper="tools",
     kind="benchmark",
     order=1,
-    smoke_by_default="the full 10 000 × 2 000 benchmark takes about 70 s; the README quotes it",
 )
 
 
