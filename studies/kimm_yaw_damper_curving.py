@@ -17,23 +17,24 @@ gradient-based sizing of the damper's Fig. 4 curve (KIMM paper; docs/PAPERS.md �
    The tuning runs on the model's held-gap reduction (``levitation=False``: 3 000 instead of
    48 000 solver steps per R60 run; the levitated model's lateral response differs from it by
    under 1 %, an own-check row below).
-2. The levitated model (32 magnet points, each an EMS block with its current, observer and
-   voltage law) on both KIMM curves — R = 60 m entered through 200 m-radius arcs at 20 km/h
-   with 2° cant, R = 180 m with 30 m clothoids at 40 km/h with 2.5° cant (Table 1; the text's 3°
-   is the test track's: a sensitivity row) — without damper, with the preset damper and with the
-   tuned one, on the smooth track and on ``--seeds`` irregular ones (German low-disturbance
-   spectra, ORE B176, docs/RIDE.md: vertical profile and alignment with independent phases,
-   wavelengths 3–30 m; one vmapped call per curve). Metrics as the paper measured them (§3.3),
-   per run: the peak yaw acceleration of the cars (max over both cars while their centres are
-   within the curve: from the first curvature change less 4.5 m to the last plus 4.5 m and a
+2. The levitated model (32 magnet points, each an EMS block with its current, observer and voltage
+   law) on both KIMM curves — R = 60 m entered through 200 m-radius arcs at 20 km/h with 2° cant,
+   R = 180 m with 30 m clothoids at 40 km/h with 2.5° cant (Table 1; the text's 3° is the test
+   track's: a sensitivity row) — without damper, with the preset damper and with the tuned one, on
+   the smooth track and on ``--seeds`` irregular ones (German low-disturbance spectra, ORE B176,
+   docs/RIDE.md: vertical profile and alignment with independent phases, wavelengths 3–30 m; one
+   vmapped call per curve, at rtol 1e-6, atol 1e-7: ``LEVITATED_TOL``, two thirds of the steps of
+   rtol 1e-7, the metrics within 2.2e-5 of a rtol 1e-9 run). Metrics as the paper measured them
+   (§3.3), per run: the peak yaw acceleration of the cars (max over both cars while their centres
+   are within the curve: from the first curvature change less 4.5 m to the last plus 4.5 m and a
    quarter yaw period of travel — the peaks the curvature changes cause, not those the
    irregularities raise on the tangents; the whole run's peak is in ``details``), the lateral
-   acceleration a car-fixed accelerometer over the end bogies reads — RMS with its quasi-static
-   part and ISO 2631 Wd-weighted (the weighting's 0.4 Hz high-pass removes the curving part:
-   the *vibration*) over the whole run, the maximum lateral gap of the bogies next to the
-   damper (4 and 5), the largest peak-to-peak swing of any magnet point's vertical gap and coil
-   current. The summary
-   gives seed means (``summary.json`` keys), spreads and the smooth-track values (``details``).
+   acceleration a car-fixed accelerometer over the end bogies reads — RMS with its quasi-static part
+   and ISO 2631 Wd-weighted (the weighting's 0.4 Hz high-pass removes the curving part: the
+   *vibration*) over the whole run, the maximum lateral gap of the bogies next to the damper (4 and
+   5), the largest peak-to-peak swing of any magnet point's vertical gap and coil current. The
+   summary gives seed means (``summary.json`` keys), spreads and the smooth-track values
+   (``details``).
 3. Where the effects stay small, why: the kinematic share of the peak yaw acceleration (a car
    whose end bogies follow the track yaws at V²(κ(s + a) − κ(s − a))/(2a), a = 4.5 m, whatever
    the damper does), and, on the held-gap model, what damped lateral air springs (1.7e3 N·s/m,
@@ -76,6 +77,11 @@ BOUNDS = {"damper_c": (3e4, 3e6), "damper_c_blowoff": (0.0, 3e4),
 TUNE_START = (1e5, 1e4, 0.1)  # a milder damper than the preset, inside the box: the start
 TUNE_STEPS, TUNE_ROUNDS, TUNE_TOL = 15, 4, 1e-5  # per outer round; augmented-Lagrangian rounds
 TOL, TOL_CHECK = (1e-7, 1e-8), (1e-9, 1e-11)  # (rtol, atol) of the runs and of the re-check
+#: (rtol, atol) of the levitated runs: their headline metrics (peak yaw acceleration, Wd RMS,
+#: gaps, current swing) agree with a TOL_CHECK run to 2.2e-5 relative (TOL: 1.5e-6; rtol 1e-5:
+#: 1.7e-4), on the R60 seeded track where they differ most, with 69 103 steps against TOL's
+#: 101 802 (R180: 2.3e-7; tests/test_study_kimm_yaw_damper_curving.py, docs/performance.md)
+LEVITATED_TOL = (1e-6, 1e-7)
 C_AIR_Y_DAMPED = 1.7e3  # N·s/m, the sensitivity row's lateral air-spring damping
 CANT_TEXT_R180 = math.radians(3.0)  # KIMM §2.1's "38" (OCR for 3°): the test track's cant
 IRREGULARITY = dict(level="low", wavelengths=(3.0, 30.0), dx=0.25, margin=40.0)
@@ -157,13 +163,13 @@ LEVITATED_OUTPUTS = ("car_position", "yaw_acc", "lateral_acc", "lateral_acc_floo
                      "magnet_offsets", "vertical_gap", "current", "damper_force")  # fmt: skip
 
 
-def make_levitated(p, n_save):
+def make_levitated(p, n_save, tol=LEVITATED_TOL):
     """(damper fields stacked (n_d,), tracks stacked (n_t,), speed) -> outputs (n_d, n_t, n_save,
-    ...) of the levitated model, one compiled vmapped call."""
+    ...) of the levitated model, one compiled vmapped call at ``tol`` = (rtol, atol)."""
 
     def one(fields, track, v):
         tr = ic.run(p.replace(**fields), drives.ConstantSpeed(v), track, n_save=n_save,
-                    rtol=TOL[0], atol=TOL[1], throw=False, max_steps=200_000)  # fmt: skip
+                    rtol=tol[0], atol=tol[1], throw=False, max_steps=400_000)  # fmt: skip
         out = {k: tr.outputs[k] for k in LEVITATED_OUTPUTS}
         out["ok"] = tr.ok
         out["t"] = tr.ts

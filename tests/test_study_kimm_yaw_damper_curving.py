@@ -122,6 +122,30 @@ def _summary():
     return s
 
 
+@pytest.mark.slow  # about 70 s: one levitated R60 run at LEVITATED_TOL and one at TOL_CHECK
+def test_levitated_tolerance_against_a_tight_reference():
+    """The levitated runs' tolerance: on the study's R60 seeded track where the metrics differ
+    most (the third seed, no damper), every headline metric equals that of a rtol 1e-9 run to
+    1e-4 relative (measured: 2.2e-5; docs/performance.md)."""
+    import jax
+
+    mod = load()
+    p = mod.ic.Params.kimm_urban()
+    als, _, speeds = mod.curves()
+    tracks = mod.irregularities(als[0], jax.random.split(jax.random.key(19), 5))
+    track = jax.tree.map(lambda a: a[3:4], tracks)
+    dampers = jax.tree.map(lambda a: a[None], mod.damper(mod.ic.Params.kimm_urban(damper=False)))
+    window = mod.curve_window(als[0], float(speeds[0]))
+    runs = [
+        jax.tree.map(np.asarray, mod.make_levitated(p, 2401, tol)(dampers, track, speeds[0]))
+        for tol in (mod.LEVITATED_TOL, mod.TOL_CHECK)
+    ]
+    ours, ref = (mod.run_metrics(o, 0, 0, window) for o in runs)
+    assert ours["solver_ok"] and ref["solver_ok"]
+    for k in (*KEYS, "rms_lateral_acc"):
+        assert abs(ours[k] / ref[k] - 1) < 1e-4, k
+
+
 def test_kimm_rows():
     """Three reproduced rows per curve (the paper's statements on the damper's effect), the
     reported swings and sensitivities, then levitated-vs-held, the gradient check and the
