@@ -8,11 +8,11 @@ docs/transrapid-elastic-girders.md).
    EI = 5.95e9 N·m², μ = 35 t / 9.3 m, the rigid model's bearings): the first bending mode
    against the paper's 20–30 Hz (§5.3; §2.2.2: "about 30 Hz"), and the stiff-girder limit
    (EI = 1e13 N·m²) against the rigid model's 63 / 100 Hz.
-2. Passes with both girder models (one batched ``vmap`` call per model), at 100 km/h (smoke) or
-   80/100/120 km/h: band RMS (ideal FFT band-pass ±10 % around v/λ,
-   ``transrapid_vertical.band_rms``) of the foundation force and torque at the magnet
-   (λ = 3.1 m) and pole (0.258 m) periods and at the magnet period's harmonic nearest each
-   model's heave mode.
+2. Passes with both girder models (one batched ``vmap`` call per model; the elastic one at
+   rtol 1e-5, ``ELASTIC_TOL``), at 100 km/h (smoke) or 80/100/120 km/h: band RMS (ideal FFT
+   band-pass ±10 % around v/λ, ``transrapid_vertical.band_rms``) of the foundation force and
+   torque at the magnet (λ = 3.1 m) and pole (0.258 m) periods and at the magnet period's
+   harmonic nearest each model's heave mode.
 3. Validation case (§5.1, Figs. 9–11): the middle girder's incoming (rear) and outgoing
    (front) joint forces at 100 km/h, raw and band-filtered at the magnet and pole periods; the
    peak bearing compression against the paper's "in the range of 50 µm for the full vehicle
@@ -71,6 +71,11 @@ STIFF_EI = 1e13  # [N·m²]: the rigid limit
 COMPRESSION_BAND_UM = (37.5, 62.5)  # "in the range of 50 µm": ±25 %
 FROZEN_TOL = 0.10  # "no significant influence": band amplitudes within 10 %
 ELASTICITY_MIN = 0.5  # "an important influence": |Δln A / Δln p| ≥ 0.5 for some amplitude
+#: (rtol, atol) of the elastic-girder passes (the rigid ones keep ``transrapid_vertical.run``'s
+#: 1e-6, 1e-12): the nominal 100 km/h pass's band amplitudes, bearing compression and bearing
+#: force RMS agree with a rtol 1e-8 pass to 2.3e-7 relative (1e-6: 1.1e-7) in 26 359 steps
+#: against 43 189 (tests/test_study_transrapid_elastic_girders.py, docs/performance.md)
+ELASTIC_TOL = (1e-5, 1e-11)
 
 STUDY = study.Study("transrapid_elastic_girders", paper="transrapid", kind="reproduction",
                     order=2)  # fmt: skip
@@ -98,12 +103,14 @@ def _case_params(p, kf, sf, gf, cf):
                      c_magnet=p.c_magnet * cf, d_magnet=p.d_magnet * cf)  # fmt: skip
 
 
-def batch(p, cases):
-    """Every case of ``cases`` for the girder model of ``p`` in one vmapped call; numpy out."""
+def batch(p, cases, tol=None):
+    """Every case of ``cases`` for the girder model of ``p`` in one vmapped call, at ``tol`` =
+    (rtol, atol) (``None``: ``transrapid_vertical.run``'s defaults); numpy out."""
+    kw = {} if tol is None else {"rtol": tol[0], "atol": tol[1]}
 
     def one(v, kf, sf, gf, cf):
         q = _case_params(p, kf, sf, gf, cf)
-        tr = tv.run(q, tv.crossing(q, v), n_save=N_SAVE, throw=False)
+        tr = tv.run(q, tv.crossing(q, v), n_save=N_SAVE, throw=False, **kw)
         amps = tv.vibration_amplitudes(q, tr, v)
         o = tr.outputs
         keep = {
@@ -365,7 +372,8 @@ def run(args) -> dict:
     lams = {"magnet": float(p.tables.length), "pole": float(p.tables.pole_pitch)}
     res, timing = {}, {}
     for model, q in mods.items():
-        ts, amps, keep, ok, steps, elapsed = batch(q, cases)
+        ts, amps, keep, ok, steps, elapsed = batch(q, cases, ELASTIC_TOL if model == "elastic"
+                                                   else None)  # fmt: skip
         res[model] = {
             "cases": {c[0]: c for c in cases},
             "ts": ts,

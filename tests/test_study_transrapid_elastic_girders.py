@@ -101,6 +101,24 @@ def fake_summary():
     }
 
 
+@pytest.mark.slow  # about 90 s: the nominal elastic pass at ELASTIC_TOL and at rtol 1e-8
+def test_elastic_tolerance_against_a_tight_reference():
+    """The elastic passes' tolerance: the nominal 100 km/h pass's band amplitudes and bearing
+    compressions equal those of a rtol 1e-8 pass to 1e-5 relative (measured 2.3e-7)."""
+    from maglev_jax.models import transrapid_vertical as tv
+
+    mod = load()
+    q = mod.models(tv.Params.transrapid())["elastic"]
+    nominal = [c for c in mod.CASES if c[0] == "nominal"]
+    ours = mod.batch(q, nominal, mod.ELASTIC_TOL)
+    ref = mod.batch(q, nominal, (1e-8, 1e-13))
+    assert ours[3].all() and ref[3].all() and ours[4][0] < 0.7 * ref[4][0]  # ok, fewer steps
+    for k in ref[1]:
+        assert abs(ours[1][k][0] / ref[1][k][0] - 1) < 1e-5, k
+    comp, comp_ref = ours[2]["compression"][0], ref[2]["compression"][0]
+    np.testing.assert_allclose(comp, comp_ref, rtol=1e-5)
+
+
 def test_headline_rows_on_a_hand_made_summary():
     mod = load()
     s = fake_summary()
