@@ -439,13 +439,33 @@ def run_all(todo: list[Entry], out_root: Path, smoke: bool, echo: bool, jobs: in
         from concurrent.futures import ThreadPoolExecutor
 
         # the longest first, so that the last ones running are short (the last run's times)
-        studies_by_cost = sorted(studies, key=lambda e: -_last_seconds(out_root / e.name))
+        studies_by_cost = sorted(studies, key=lambda e: -expected_seconds(e, out_root))
         with ThreadPoolExecutor(max_workers=jobs) as pool:
             for f in [pool.submit(one, e, False) for e in studies_by_cost]:
                 f.result()
     for e in benchmarks:
         one(e, True)
     return [done[e.name] for e in todo]
+
+
+#: the longest studies' times in the main job on two cores [s] (2026-12-25), for the order of a
+#: first run, when ``--out`` holds no earlier summary: scheduling only (longest first, so that
+#: the short ones fill the end), never reported
+TYPICAL_SECONDS = {
+    "ems_switch_contact_speed": 200.0,
+    "kimm_yaw_damper_curving": 155.0,
+    "transrapid_elastic_girders": 145.0,
+    "ems_switch_resonance": 125.0,
+    "nagai_active_suspension": 96.0,
+    "ems_guideway_stability": 95.0,
+    "tune_bearing_damping": 56.0,
+}
+
+
+def expected_seconds(entry: Entry, out_root: Path) -> float:
+    """How long ``entry`` should take [s]: its last run's time in ``out_root``, else
+    :data:`TYPICAL_SECONDS` (0 for a study in neither)."""
+    return _last_seconds(out_root / entry.name) or TYPICAL_SECONDS.get(entry.name, 0.0)
 
 
 def _last_seconds(out: Path) -> float:
