@@ -28,8 +28,17 @@ def load():
 # ------------------------------------------------------------------------ discovery
 
 
+#: the scripts under studies/ that are not studies (they declare no STUDY), and why
+NOT_STUDIES = {
+    "reproduce_all": "the main job itself",
+    "readme_benchmarks": "writes the README's Benchmarks block from the benchmarks' summaries",
+}
+
+
 def test_every_study_script_is_discovered(mod):
-    scripts = {p.stem for p in STUDIES.glob("*.py")} - {"reproduce_all"}
+    assert not hasattr(mod, "STUDY")  # neither declares a STUDY: never run as a study
+    assert mod.load_entry(STUDIES / "readme_benchmarks.py") is None
+    scripts = {p.stem for p in STUDIES.glob("*.py")} - set(NOT_STUDIES)
     entries = mod.discover()
     assert {e.name for e in entries} == scripts
     assert len(entries) == len(scripts)  # each once
@@ -238,3 +247,15 @@ def test_studies_run_two_at_a_time_and_benchmarks_alone_afterwards(mod, tmp_path
         assert spans[b][0] >= last_study_end and spans[b][2] == 1  # after them, alone
     with pytest.raises(SystemExit):
         mod.main(["--jobs", "0", "--out", str(tmp_path)])
+
+
+def test_a_first_run_starts_the_longest_studies_first(mod, tmp_path):
+    """Without earlier summaries the order comes from TYPICAL_SECONDS; a last run's time wins."""
+    known = max(mod.TYPICAL_SECONDS, key=mod.TYPICAL_SECONDS.get)
+    long_one, short = _entry(mod, known, []), _entry(mod, "not_in_the_table", [])
+    assert mod.expected_seconds(long_one, tmp_path) == mod.TYPICAL_SECONDS[known] > 0
+    assert mod.expected_seconds(short, tmp_path) == 0.0
+    (tmp_path / short.name).mkdir()
+    (tmp_path / short.name / "summary.json").write_text(json.dumps({"total_time_s": 1e4}))
+    assert mod.expected_seconds(short, tmp_path) == 1e4
+    assert set(mod.TYPICAL_SECONDS) <= {e.name for e in mod.discover()}  # no stale names
