@@ -181,9 +181,18 @@ def test_every_model_follows_the_contract(name):
 STUDY_FILES = sorted(p.stem for p in (ROOT / "studies").glob("*.py"))
 
 
+#: scripts under studies/ that are tools, not studies (tests/test_reproduce_all.py: NOT_STUDIES)
+TOOLS = ("readme_benchmarks",)
+
+
 @pytest.mark.parametrize("name", STUDY_FILES)
 def test_every_study_has_main_smoke_and_out(name):
     text = (ROOT / "studies" / f"{name}.py").read_text()
+    if name in TOOLS:  # a main(argv=None, ...) and a docstring, no STUDY (never run as one)
+        assert re.search(r"^def main\(argv=None\b", text, re.M), f"{name}: no main(argv=None)"
+        assert not re.search(r"^STUDY = ", text, re.M), f"{name}: a tool declares no STUDY"
+        assert text.lstrip().startswith(('"""', 'r"""')), f"{name}: no module docstring"
+        return
     assert re.search(r"^def main\(argv=None\)", text, re.M), f"{name}: no main(argv=None)"
     if name != "reproduce_all":  # the studies get --smoke and --out from the shared runner
         assert re.search(r"^STUDY = study\.Study\(", text, re.M), f"{name}: no STUDY declaration"
