@@ -227,14 +227,18 @@ def run(args) -> dict:
     }
     print(f"bench_lti: {args.cases} cases × {args.steps} samples, block {block}")
     print(f"  maglev_jax lsim       : {ours_s:.3f} s (compile {compile_s:.2f} s), "
-          f"{summary['gflops']:.1f} GFLOP/s executed, {summary['useful_gflops']:.1f} useful")  # fmt: skip
-    print(f"  sample by sample      : {scan_s:.3f} s ({summary['speedup_vs_sample_by_sample']:.1f}x)")
+          f"{summary['gflops']:.1f} GFLOP/s executed, "
+          f"{summary['useful_gflops']:.1f} useful")  # fmt: skip
+    print(
+        f"  sample by sample      : {scan_s:.3f} s ({summary['speedup_vs_sample_by_sample']:.1f}x)"
+    )
     print(f"  numpy batched         : {numpy_s:.3f} s "
           f"(ours {summary['speedup_vs_numpy_batched']:.1f}x)")  # fmt: skip
     print(f"  scipy.signal.lsim loop: {scipy_s:.1f} s ({summary['speedup_vs_scipy_lsim']:.0f}x)")
     print(f"  control loop          : {control_s:.1f} s ({summary['speedup_vs_control']:.0f}x)")
     print(f"  matmul roofline       : {machine:.1f} GFLOP/s; fraction "
-          f"{summary['fraction_of_roofline']:.2f} (useful {summary['useful_fraction_of_roofline']:.2f})")  # fmt: skip
+          f"{summary['fraction_of_roofline']:.2f} "
+          f"(useful {summary['useful_fraction_of_roofline']:.2f})")  # fmt: skip
     if default_malloc_s is not None:
         print(f"  without huge pages    : {default_malloc_s:.3f} s")
     print(f"  max rel diff: numpy {summary['max_rel_diff_vs_numpy_batched']:.1e}, scipy "
@@ -246,14 +250,29 @@ def run(args) -> dict:
 def headline(s: dict) -> list[study.Row]:
     """The report's rows (speed-ups over numpy, scipy and python-control; roofline fraction)."""
     return [
-        ours_only("batched lsim vs the numpy recurrence", s["speedup_vs_numpy_batched"], "×",
-                  paper="numpy batched recurrence"),  # fmt: skip
-        ours_only("batched lsim vs a scipy.signal.lsim loop", s["speedup_vs_scipy_lsim"], "×",
-                  paper="scipy loop"),  # fmt: skip
-        ours_only("batched lsim vs a control.forced_response loop", s["speedup_vs_control"], "×",
-                  paper="python-control loop"),  # fmt: skip
-        ours_only("batched lsim: fraction of the matmul roofline", s["fraction_of_roofline"],
-                  paper="measured matmul GFLOP/s"),  # fmt: skip
+        ours_only(
+            "batched lsim vs the numpy recurrence",
+            s["speedup_vs_numpy_batched"],
+            "×",
+            paper="numpy batched recurrence",
+        ),  # fmt: skip
+        ours_only(
+            "batched lsim vs a scipy.signal.lsim loop",
+            s["speedup_vs_scipy_lsim"],
+            "×",
+            paper="scipy loop",
+        ),  # fmt: skip
+        ours_only(
+            "batched lsim vs a control.forced_response loop",
+            s["speedup_vs_control"],
+            "×",
+            paper="python-control loop",
+        ),  # fmt: skip
+        ours_only(
+            "batched lsim: fraction of the matmul roofline",
+            s["fraction_of_roofline"],
+            paper="measured matmul GFLOP/s",
+        ),  # fmt: skip
     ]
 
 
@@ -266,7 +285,11 @@ def main(argv=None):
 def _reexec_with_hugepages() -> None:
     """Restart this script with malloc asking for transparent huge pages (module docstring)."""
     tunables = os.environ.get("GLIBC_TUNABLES", "")
-    if "--no-hugepages" in sys.argv or HUGEPAGES in tunables or not sys.platform.startswith("linux"):
+    if (
+        "--no-hugepages" in sys.argv
+        or HUGEPAGES in tunables
+        or not sys.platform.startswith("linux")
+    ):
         return
     if os.environ.get("MAGLEV_BENCH_LTI_CHILD"):
         return

@@ -414,7 +414,9 @@ def test_empty_systems_and_inputs_are_named_errors():
         (12, 2, 2, 300, 16, "foh"),  # n > 8: the state part as a product
     ],
 )
-def test_lsim_blocks_match_scipy_and_the_sample_by_sample_recurrence(n, m, p, n_steps, block, method):
+def test_lsim_blocks_match_scipy_and_the_sample_by_sample_recurrence(
+    n, m, p, n_steps, block, method
+):
     sys = random_stable(20 + n, n=n, m=m, p=p)
     dt = 0.03
     t = np.arange(n_steps) * dt

@@ -7,9 +7,9 @@ discretisation and simulation, interconnection, and linearisation of the models'
 
 Conventions (python-control's): frequency in rad/s; a frequency response is a complex array shaped
 ``(n_out, n_in, n_omega)``; time responses use exact zero- or first-order-hold discretisation via
-the matrix exponential, stepped in lifted blocks of samples (:func:`lsim`); :func:`feedback`, :func:`series`,
-:func:`parallel` and :func:`connect` (python-control's ``interconnect``, on named signals) build
-closed loops from blocks.
+the matrix exponential, stepped in lifted blocks of samples (:func:`lsim`); :func:`feedback`,
+:func:`series`, :func:`parallel` and :func:`connect` (python-control's ``interconnect``, on named
+signals) build closed loops from blocks.
 
 Every function is pure and jit-, vmap- and grad-safe. A :class:`StateSpace` may carry leading batch
 axes (``A`` shaped ``(..., n, n)``), e.g. the result of ``jax.vmap(model.state_space)(params)``;

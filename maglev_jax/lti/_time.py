@@ -1,6 +1,6 @@
 r"""Time domain: exact zero/first-order-hold discretisation (:func:`discretize`,
-:class:`DiscreteStateSpace`), simulation of the lifted (blocked) recurrence (:func:`lsim`) and step-response
-characteristics (:func:`step_info`)."""
+:class:`DiscreteStateSpace`), simulation of the lifted (blocked) recurrence (:func:`lsim`) and
+step-response characteristics (:func:`step_info`)."""
 
 from __future__ import annotations
 
