@@ -257,6 +257,26 @@ def central_difference(f: Callable[[float], Any], x: float, rel_step: float = 1e
 
 
 # ---------------------------------------------------------------------------------------------
+# benchmarks
+
+
+def best_time(fn: Callable[..., Any], *args, repeats: int) -> float:
+    """The shortest of ``repeats`` wall times [s] of ``fn(*args)``, each until its result is
+    ready (``jax.block_until_ready``; numpy results pass through). Warm up (compile) first: the
+    first call is timed like the others. Source: the benchmark rules of docs/performance.md."""
+    import jax
+
+    if isinstance(repeats, bool) or not isinstance(repeats, int) or repeats < 1:
+        raise ValueError(f"repeats must be an integer >= 1; got {repeats!r}")
+    best = math.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        jax.block_until_ready(fn(*args))
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+# ---------------------------------------------------------------------------------------------
 # the runner
 
 

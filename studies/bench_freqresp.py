@@ -58,15 +58,6 @@ def make_ours(method):
     return ours
 
 
-def time_best(fn, *args, repeats):
-    best = np.inf
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        jax.block_until_ready(fn(*args))
-        best = min(best, time.perf_counter() - t0)
-    return best
-
-
 def add_arguments(ap):
     ap.add_argument("--designs-side", type=int, default=100, help="k2 × c2 grid side (100²)")
     ap.add_argument("--n-freq", type=int, default=2000)
@@ -92,7 +83,7 @@ def run(args) -> dict:
         first = time.perf_counter() - t0
         # the solve path is the slow reference: fewer repeats keep the benchmark short
         repeats = args.repeats if method != "solve" else min(args.repeats, 2)
-        run_s = time_best(fn, params, omega, repeats=repeats)
+        run_s = study.best_time(fn, params, omega, repeats=repeats)
         results[method] = dict(H=H, compile_s=max(first - run_s, 0.0), run_s=run_s)
 
     rng = np.random.default_rng(0)

@@ -70,15 +70,6 @@ def inputs(n_cases: int, n_steps: int, seed: int = 0) -> np.ndarray:
     return np.stack([r, rdot], axis=-1)
 
 
-def time_best(fn, *args, repeats):
-    best = np.inf
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        jax.block_until_ready(fn(*args))
-        best = min(best, time.perf_counter() - t0)
-    return best
-
-
 def numpy_batched(d, u: np.ndarray) -> np.ndarray:
     """The numpy recurrence vectorised over the cases, with ``lti.discretize``'s matrices."""
     Ad, Bd, Cd, Dd, G2 = (np.asarray(x) for x in (d.Ad, d.Bd, d.Cd, d.Dd, d.Gamma2))
@@ -104,7 +95,7 @@ def machine_gflops(repeats: int) -> dict:
     ja, jb = jnp.asarray(a), jnp.asarray(b)
     dot = jax.jit(jnp.dot)
     jax.block_until_ready(dot(ja, jb))
-    best_jax = time_best(dot, ja, jb, repeats=repeats)
+    best_jax = study.best_time(dot, ja, jb, repeats=repeats)
     flop = 2.0 * n**3
     return {"matmul_gflops_numpy": flop / best_np / 1e9, "matmul_gflops_jax": flop / best_jax / 1e9}
 
@@ -120,7 +111,7 @@ def time_ours(sys_, u, block, repeats):
     compiled = fn.lower(ju).compile()
     compile_s = time.perf_counter() - t0
     y = jax.block_until_ready(compiled(ju))  # warm-up
-    run_s = time_best(compiled, ju, repeats=repeats)
+    run_s = study.best_time(compiled, ju, repeats=repeats)
     cost = compiled.cost_analysis()
     cost = cost[0] if isinstance(cost, (list, tuple)) else cost
     return y, run_s, compile_s, float(cost["flops"])

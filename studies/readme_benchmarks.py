@@ -114,7 +114,7 @@ def _e(x: float, n: int = 1) -> str:
 
 def _x(speedup: float) -> str:
     """A speed-up: "≈ 1.4×", "≈ 86×", "≈ 147×" (two significant digits, three from 100)."""
-    return f"≈{_NB}{_sig(speedup, 2 if abs(speedup) < 100 else 3)}×"
+    return f"≈{_NB}{_times(speedup)}"
 
 
 def _times(ratio: float) -> str:

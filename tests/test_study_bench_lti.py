@@ -23,3 +23,21 @@ def test_bench_lti_smoke(tmp_path):
     assert s["block"] > 1
     rows = mod.headline(saved)
     assert len(rows) == 4 and all(r.kind == study.REPORTED for r in rows)
+
+
+def test_best_time_is_the_shortest_run_and_refuses_bad_repeats():
+    import time
+
+    import pytest
+
+    calls = []
+
+    def slow_then_fast():
+        time.sleep(0.05 if not calls else 0.0)
+        calls.append(1)
+        return 0
+
+    assert study.best_time(slow_then_fast, repeats=3) < 0.04 and len(calls) == 3
+    for bad in (0, 1.5, True):
+        with pytest.raises(ValueError, match="repeats must be an integer >= 1"):
+            study.best_time(slow_then_fast, repeats=bad)
