@@ -117,12 +117,15 @@ def gradients(p, n_save, fd_names=("k_air_y", "c_air_y", "K_z", "K_g")):
         return smooth_max_lateral(tr)
 
     theta0 = jnp.stack([p.k_air_y, p.c_air_y, p.controller.K_z, p.controller.K_g])
+
+    def with_value(t):  # forward mode: one pass with four tangents, the value beside them
+        v = f(t, diffrax.ForwardMode())
+        return v, v
+
     t0 = time.perf_counter()
-    # forward mode: one pass with four tangents
-    g = jax.block_until_ready(jax.jit(jax.jacfwd(lambda t: f(t, diffrax.ForwardMode())))(theta0))
+    g, val = jax.block_until_ready(jax.jit(jax.jacfwd(with_value, has_aux=True))(theta0))
     t_grad = time.perf_counter() - t0  # compile and one gradient evaluation
     fj = jax.jit(f)
-    val = fj(theta0)
     names = ["k_air_y", "c_air_y", "K_z", "K_g"]
     fd = {}
     for i, name in enumerate(names):
